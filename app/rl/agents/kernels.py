@@ -1,0 +1,342 @@
+"""Compiled learner steps shared by every domain: values, action choice, TD updates, traces.
+
+A state maps to the weights it activates: its own row (RAW), the row of its abstract
+state (ABSTRACT), or the rows of its tiles (TILES); Q(s, a) is the sum of the active rows'
+weights for a. The participant's functions are reached through ctypes callbacks only on a
+cache miss; a callback that failed answers -1 (or NaN) and the step returns FAILED, leaving
+the error with the Python side.
+
+``cfg`` (int64): mode, uses shaping, uses similar, ties random, actions, states.
+``par`` (float64): alpha, gamma, epsilon, lambda, trace cut-off.
+"""
+
+from __future__ import annotations
+
+import math
+
+from app.rl.agents.callbacks import call_f3, call_i1, call_i2
+from app.rl.agents.jit import hot
+from app.rl.agents.tables import (
+    ABSTRACT,
+    EMPTY,
+    RAW,
+    USED_POOL,
+    USED_SHAPE,
+    USED_SIM,
+    USED_TILES,
+    slot,
+)
+
+C_MODE, C_SHAPING, C_SIMILAR, C_TIES, C_ACTIONS, C_STATES = 0, 1, 2, 3, 4, 5
+P_ALPHA, P_GAMMA, P_EPSILON, P_LAMBDA, P_CUTOFF = 0, 1, 2, 3, 4
+OK, FAILED, GROW = 0, 1, 2
+CB_ABSTRACT, CB_TILES, CB_SHAPING, CB_SIMILAR = 0, 1, 2, 3
+
+
+@hot
+def active_rows(cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
+    """Write the weight rows state ``s`` activates into ``rows``; their count, or -1."""
+    mode = cfg[C_MODE]
+    if mode == RAW:
+        rows[0] = s
+        return 1
+    if mode == ABSTRACT:
+        row = cache.row_of[s]
+        if row == EMPTY:
+            row = call_i1(cbs[CB_ABSTRACT], s)
+            if row < 0:
+                return -1
+            cache.row_of[s] = row
+        rows[0] = row
+        return 1
+    off = cache.tile_off[s]
+    if off == EMPTY:
+        n = call_i1(cbs[CB_TILES], s)
+        if n < 0:
+            return -1
+        off = cache.used[USED_TILES]
+        cache.tile_pool[off] = n
+        for i in range(n):
+            cache.tile_pool[off + 1 + i] = cache.scratch_key[i]
+        cache.used[USED_TILES] = off + 1 + n
+        cache.tile_off[s] = off
+    n = cache.tile_pool[off]
+    for i in range(n):
+        rows[i] = cache.tile_pool[off + 1 + i]
+    return n
+
+
+@hot
+def values(learner, cache, cfg, s, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """Fill ``vals`` with Q(s, .); OK or FAILED."""
+    q = learner.q
+    if cfg[C_MODE] == RAW:  # the common case, without the indirection through rows
+        for a in range(cfg[C_ACTIONS]):
+            vals[a] = q[s, a]
+        return OK
+    n = active_rows(cache, cfg, s, rows, cbs)
+    if n < 0:
+        return FAILED
+    for a in range(cfg[C_ACTIONS]):
+        total = 0.0
+        for i in range(n):
+            total += q[rows[i], a]
+        vals[a] = total
+    return OK
+
+
+@hot
+def weight(learner, cache, cfg, s, a, rows, cbs):  # type: ignore[no-untyped-def]
+    """Q(s, a), or NaN if a hook failed.
+
+    Reading the table directly (not through ``values``) keeps the loads independent,
+    which measured twice as fast on the large Pursuit tables.
+    """
+    if cfg[C_MODE] == RAW:
+        return learner.q[s, a]
+    n = active_rows(cache, cfg, s, rows, cbs)
+    if n < 0:
+        return math.nan
+    total = 0.0
+    for i in range(n):
+        total += learner.q[rows[i], a]
+    return total
+
+
+@hot
+def best_value(learner, cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
+    """max_a Q(s, a), or NaN if a hook failed."""
+    q = learner.q
+    n_actions = cfg[C_ACTIONS]
+    if cfg[C_MODE] == RAW:
+        best = q[s, 0]
+        for a in range(1, n_actions):
+            best = max(best, q[s, a])
+        return best
+    n = active_rows(cache, cfg, s, rows, cbs)
+    if n < 0:
+        return math.nan
+    best = -math.inf
+    for a in range(n_actions):
+        total = 0.0
+        for i in range(n):
+            total += q[rows[i], a]
+        best = max(best, total)
+    return best
+
+
+@hot
+def choose(vals, n_actions, epsilon, ties_random, rng):  # type: ignore[no-untyped-def]
+    """Epsilon-greedy action over ``vals``, and whether it is greedy (for Watkins's cut)."""
+    best = vals[0]
+    for a in range(1, n_actions):
+        if vals[a] > best:
+            best = vals[a]
+    if epsilon > 0.0 and rng.random() < epsilon:
+        action = int(rng.random() * n_actions)
+        return action, vals[action] == best
+    if not ties_random:
+        for a in range(n_actions):
+            if vals[a] == best:
+                return a, True
+    ties = 0
+    for a in range(n_actions):
+        if vals[a] == best:
+            ties += 1
+    pick = int(rng.random() * ties) if ties > 1 else 0
+    for a in range(n_actions):
+        if vals[a] == best:
+            if pick == 0:
+                return a, True
+            pick -= 1
+    return 0, True
+
+
+@hot
+def shaping_value(cache, cfg, s, a, s2, cbs):  # type: ignore[no-untyped-def]
+    """The participant's F(s, a, s2), cached; NaN if their function failed."""
+    n_states = cfg[C_STATES]
+    key = (s * cfg[C_ACTIONS] + a) * n_states + s2
+    i = slot(cache.shape_keys, key)
+    if cache.shape_keys[i] == key:
+        return cache.shape_vals[i]
+    value = call_f3(cbs[CB_SHAPING], s, a, s2)
+    if math.isnan(value):
+        return value
+    cache.shape_keys[i] = key
+    cache.shape_vals[i] = value
+    cache.used[USED_SHAPE] += 1
+    return value
+
+
+@hot
+def similar_pairs(cache, cfg, s, a, cbs):  # type: ignore[no-untyped-def]
+    """(offset, count) of the cached similar pairs of (s, a); count -1 if the call failed."""
+    key = s * cfg[C_ACTIONS] + a
+    i = slot(cache.sim_keys, key)
+    if cache.sim_keys[i] == key:
+        return cache.sim_off[i], cache.sim_count[i]
+    n = call_i2(cbs[CB_SIMILAR], s, a)
+    if n < 0:
+        return 0, -1
+    off = cache.used[USED_POOL]
+    for j in range(n):
+        cache.pair_key[off + j] = cache.scratch_key[j]
+        cache.pair_sigma[off + j] = cache.scratch_sigma[j]
+    cache.used[USED_POOL] = off + n
+    cache.sim_keys[i] = key
+    cache.sim_off[i] = off
+    cache.sim_count[i] = n
+    cache.used[USED_SIM] += 1
+    return off, n
+
+
+@hot
+def add_to(learner, cache, cfg, s, a, amount, rows, cbs):  # type: ignore[no-untyped-def]
+    """Add ``amount`` to the weights (s, a) activates; OK or FAILED."""
+    if cfg[C_MODE] == RAW:
+        learner.q[s, a] += amount
+        learner.count[1] += 1
+        return OK
+    n = active_rows(cache, cfg, s, rows, cbs)
+    if n < 0:
+        return FAILED
+    for i in range(n):
+        learner.q[rows[i], a] += amount
+    learner.count[1] += n
+    return OK
+
+
+@hot
+def set_trace(learner, cfg, row, a, e):  # type: ignore[no-untyped-def]
+    """Raise the trace of weight (row, a) to at least ``e`` (replacing traces)."""
+    flat = row * cfg[C_ACTIONS] + a
+    pos = learner.tr_pos[flat]
+    if pos == EMPTY:
+        pos = learner.count[0]
+        if pos >= learner.tr_index.size:
+            return FAILED
+        learner.tr_index[pos] = flat
+        learner.tr_e[pos] = e
+        learner.tr_pos[flat] = pos
+        learner.count[0] = pos + 1
+    elif learner.tr_e[pos] < e:
+        learner.tr_e[pos] = e
+    return OK
+
+
+@hot
+def mark_traces(learner, cache, cfg, s, a, e, rows, cbs):  # type: ignore[no-untyped-def]
+    """Set the traces of every weight (s, a) activates to max(current, e)."""
+    n = active_rows(cache, cfg, s, rows, cbs)
+    if n < 0:
+        return FAILED
+    for i in range(n):
+        if set_trace(learner, cfg, rows[i], a, e) != OK:
+            return FAILED
+    return OK
+
+
+@hot
+def apply_traces(learner, cfg, step):  # type: ignore[no-untyped-def]
+    """w += step * e for every traced weight."""
+    n_actions = cfg[C_ACTIONS]
+    q = learner.q
+    for i in range(learner.count[0]):
+        flat = learner.tr_index[i]
+        q[flat // n_actions, flat % n_actions] += step * learner.tr_e[i]
+    learner.count[1] += learner.count[0]
+
+
+@hot
+def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
+    """Multiply every trace by ``factor``, dropping those below ``cutoff``; 0 cuts them all."""
+    kept = 0
+    for i in range(learner.count[0]):
+        flat = learner.tr_index[i]
+        e = learner.tr_e[i] * factor
+        if e >= cutoff and factor > 0.0:
+            learner.tr_index[kept] = flat
+            learner.tr_e[kept] = e
+            learner.tr_pos[flat] = kept
+            kept += 1
+        else:
+            learner.tr_pos[flat] = EMPTY
+    learner.count[0] = kept
+
+
+@hot
+def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """One Q-learning (or QS, or Watkins) update for the experience (s, a, reward, s2).
+
+    delta is computed once; QS spreads alpha * sigma * delta to the similar pairs, or with
+    traces raises their traces to sigma. Returns OK or FAILED.
+    """
+    n_actions = cfg[C_ACTIONS]
+    q_sa = weight(learner, cache, cfg, s, a, rows, cbs)
+    target = reward
+    if not terminal:
+        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, rows, cbs)
+    if math.isnan(target + q_sa):
+        return FAILED
+    delta = target - q_sa
+    alpha = par[P_ALPHA]
+    traced = par[P_LAMBDA] > 0.0
+    if traced:
+        if mark_traces(learner, cache, cfg, s, a, 1.0, rows, cbs) != OK:
+            return FAILED
+    elif add_to(learner, cache, cfg, s, a, alpha * delta, rows, cbs) != OK:
+        return FAILED
+    if cfg[C_SIMILAR]:
+        off, n = similar_pairs(cache, cfg, s, a, cbs)
+        if n < 0:
+            return FAILED
+        for j in range(off, off + n):
+            s3 = cache.pair_key[j] // n_actions
+            a3 = cache.pair_key[j] % n_actions
+            sigma = cache.pair_sigma[j]
+            if traced:
+                status = mark_traces(learner, cache, cfg, s3, a3, sigma, rows, cbs)
+            else:
+                status = add_to(learner, cache, cfg, s3, a3, alpha * sigma * delta, rows,
+                                cbs)
+            if status != OK:
+                return FAILED
+    if traced:
+        apply_traces(learner, cfg, alpha * delta)
+    return OK
+
+
+@hot
+def shaped_reward(cache, cfg, s, a, s2, reward, cbs):  # type: ignore[no-untyped-def]
+    """Reward plus the participant's shaping when the agent has one (NaN on failure)."""
+    if cfg[C_SHAPING]:
+        return reward + shaping_value(cache, cfg, s, a, s2, cbs)
+    return reward
+
+
+@hot
+def after_choice(learner, par, greedy):  # type: ignore[no-untyped-def]
+    """Watkins's rule once the next action is chosen: decay traces if greedy, else cut."""
+    if par[P_LAMBDA] > 0.0:
+        factor = par[P_GAMMA] * par[P_LAMBDA] if greedy else 0.0
+        decay_traces(learner, factor, par[P_CUTOFF])
+
+
+@hot
+def clear_traces(learner):  # type: ignore[no-untyped-def]
+    """Drop every trace (end of an episode)."""
+    decay_traces(learner, 0.0, 1.0)
+
+
+@hot
+def cache_full(cache, learners):  # type: ignore[no-untyped-def]
+    """Whether a table could overflow in the next iteration (mirrors tables.grow_flags)."""
+    used = cache.used
+    if cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size:
+        return True
+    if cache.sim_keys.size > 2 and 2 * (used[USED_SIM] + 2 * learners) > cache.sim_keys.size:
+        return True
+    if cache.pair_key.size > 1 and used[USED_POOL] + 2 * learners * 1024 > cache.pair_key.size:
+        return True
+    return cache.tile_pool.size > 1 and used[USED_TILES] + 4 * learners * 257 > cache.tile_pool.size

@@ -1,0 +1,195 @@
+"""The arrays a compiled run works on: each learner's weights and traces, and the hook cache.
+
+Everything is a plain numpy array so the compiled loops take them as arguments and cache
+to disk. Sparse tables are open-addressing hash tables (key -1 means empty); they grow
+between iterations, when the loop returns ``GROW`` (see ``needs_growth``).
+"""
+
+from __future__ import annotations
+
+import mmap
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from app.rl.agents.config import LearnerConfig
+
+MAX_PAIRS = 1024
+"""Most similar pairs one call of ``similar`` may return."""
+MAX_TILES = 256
+"""Most tiles one call of ``tiles`` may return."""
+TILE_CAPACITY = 1 << 18
+"""Most distinct tiles a tile-coding agent may use."""
+TRACE_CAPACITY = 1 << 18
+"""Most eligibility traces alive at once."""
+EMPTY = -1
+HUGE_PAGE = 2 << 20
+
+# Modes of how a state maps to weights.
+RAW, ABSTRACT, TILES = 0, 1, 2
+
+
+class Learner(NamedTuple):
+    """One learner's weights and eligibility traces."""
+
+    q: np.ndarray  # float64 [rows, actions]
+    tr_index: np.ndarray  # int64 [TRACE_CAPACITY]: flat weight index row * actions + action
+    tr_e: np.ndarray  # float64 [TRACE_CAPACITY]
+    tr_pos: np.ndarray  # int32 [rows * actions]: position in tr_index, or -1
+    count: np.ndarray  # int64 [2]: live traces, weight updates
+
+
+class HookCache(NamedTuple):
+    """The participant functions' answers, filled lazily, shared by a run's learners."""
+
+    row_of: np.ndarray  # int64 [states]: abstract row of a state, -1 unknown
+    tile_off: np.ndarray  # int64 [states]: offset of a state's tiles in tile_pool, -1 unknown
+    tile_pool: np.ndarray  # int64: count, then the tile ids
+    shape_keys: np.ndarray  # int64 hash keys (s * A + a) * S + s2
+    shape_vals: np.ndarray  # float64 shaping values
+    sim_keys: np.ndarray  # int64 hash keys s * A + a
+    sim_off: np.ndarray  # int64 offset of the pairs in the pools
+    sim_count: np.ndarray  # int64 number of pairs
+    pair_key: np.ndarray  # int64 pool: s2 * A + a2
+    pair_sigma: np.ndarray  # float64 pool: sigma
+    used: np.ndarray  # int64 [4]: shape entries, sim entries, pool used, tile pool used
+    scratch_key: np.ndarray  # int64 [MAX_PAIRS]: callbacks write their answers here
+    scratch_sigma: np.ndarray  # float64 [MAX_PAIRS]
+
+
+USED_SHAPE, USED_SIM, USED_POOL, USED_TILES = 0, 1, 2, 3
+
+
+def big_array(shape: tuple[int, ...], dtype: type, fill: float = 0) -> np.ndarray:
+    """An array backed by an anonymous mapping the kernel may serve with huge pages.
+
+    The learners' tables are large (Pursuit: 92 MB each) and read at random; with 4 KiB
+    pages nearly every read also misses the TLB.
+    """
+    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    if size < HUGE_PAGE:
+        return np.full(shape, fill, dtype=dtype)
+    mapping = mmap.mmap(-1, size)
+    if hasattr(mmap, "MADV_HUGEPAGE"):
+        mapping.madvise(mmap.MADV_HUGEPAGE)
+    array = np.frombuffer(mapping, dtype=dtype).reshape(shape)
+    if fill:
+        array.fill(fill)
+    return array
+
+
+def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
+    """Weights set to q_init; trace arrays only when the learner uses traces."""
+    traced = config.lam > 0
+    capacity = TRACE_CAPACITY if traced else 1
+    return Learner(
+        q=big_array((rows, actions), np.float64, config.q_init),
+        tr_index=np.zeros(capacity, dtype=np.int64),
+        tr_e=np.zeros(capacity, dtype=np.float64),
+        tr_pos=big_array((rows * actions if traced else 1,), np.int32, EMPTY),
+        count=np.zeros(2, dtype=np.int64),
+    )
+
+
+def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache:
+    """Empty caches, sized for what the agent's hooks need."""
+    return HookCache(
+        row_of=np.full(states if mode == ABSTRACT else 1, EMPTY, dtype=np.int64),
+        tile_off=np.full(states if mode == TILES else 1, EMPTY, dtype=np.int64),
+        tile_pool=np.zeros(1 << 16 if mode == TILES else 1, dtype=np.int64),
+        shape_keys=np.full(1 << 16 if shaping else 2, EMPTY, dtype=np.int64),
+        shape_vals=np.zeros(1 << 16 if shaping else 2, dtype=np.float64),
+        sim_keys=np.full(1 << 14 if similar else 2, EMPTY, dtype=np.int64),
+        sim_off=np.zeros(1 << 14 if similar else 2, dtype=np.int64),
+        sim_count=np.zeros(1 << 14 if similar else 2, dtype=np.int64),
+        pair_key=np.zeros(1 << 16 if similar else 1, dtype=np.int64),
+        pair_sigma=np.zeros(1 << 16 if similar else 1, dtype=np.float64),
+        used=np.zeros(4, dtype=np.int64),
+        scratch_key=np.zeros(MAX_PAIRS, dtype=np.int64),
+        scratch_sigma=np.zeros(MAX_PAIRS, dtype=np.float64),
+    )
+
+
+@nb.njit(cache=True)
+def slot(keys: np.ndarray, key: int) -> int:
+    """The slot holding ``key``, or the empty slot where it belongs (linear probing)."""
+    mask = keys.size - 1
+    i = ((key * 0x9E3779B97F4A7C15) >> 17) & mask
+    while keys[i] != EMPTY and keys[i] != key:
+        i = (i + 1) & mask
+    return i
+
+
+@nb.njit(cache=True)
+def rehash(old_keys: np.ndarray, old_vals: tuple, new_keys: np.ndarray, new_vals: tuple) -> None:
+    """Move every entry of one table into a larger one."""
+    for j in range(old_keys.size):
+        key = old_keys[j]
+        if key != EMPTY:
+            i = slot(new_keys, key)
+            new_keys[i] = key
+            for k in range(len(old_vals)):
+                new_vals[k][i] = old_vals[k][j]
+
+
+def needs_growth(cache: HookCache, learners: int) -> bool:
+    """Whether one more iteration of ``learners`` could overflow a table (mirrors the kernel)."""
+    return bool(grow_flags(cache, learners).any())
+
+
+def grow_flags(cache: HookCache, learners: int) -> np.ndarray:
+    """Which of the shape table, sim table, pair pool and tile pool must grow."""
+    used = cache.used
+    return np.array(
+        [
+            cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size,
+            cache.sim_keys.size > 2 and 2 * (used[USED_SIM] + 2 * learners) > cache.sim_keys.size,
+            cache.pair_key.size > 1
+            and used[USED_POOL] + 2 * learners * MAX_PAIRS > cache.pair_key.size,
+            cache.tile_pool.size > 1
+            and used[USED_TILES] + 4 * learners * (MAX_TILES + 1) > cache.tile_pool.size,
+        ]
+    )
+
+
+def grown(cache: HookCache, learners: int) -> HookCache:
+    """A copy of the cache with each table that is short of room doubled (or more)."""
+    flags = grow_flags(cache, learners)
+    parts = cache._asdict()
+    if flags[0]:
+        parts.update(_grow_hash(cache.shape_keys, (cache.shape_vals,), ("shape_vals",)))
+        parts["shape_keys"] = parts.pop("keys")
+    if flags[1]:
+        grown_sim = _grow_hash(cache.sim_keys, (cache.sim_off, cache.sim_count),
+                               ("sim_off", "sim_count"))
+        parts.update(grown_sim)
+        parts["sim_keys"] = parts.pop("keys")
+    if flags[2]:
+        need = int(cache.used[USED_POOL]) + 2 * learners * MAX_PAIRS
+        parts["pair_key"] = _grow_pool(cache.pair_key, need)
+        parts["pair_sigma"] = _grow_pool(cache.pair_sigma, need)
+    if flags[3]:
+        need = int(cache.used[USED_TILES]) + 4 * learners * (MAX_TILES + 1)
+        parts["tile_pool"] = _grow_pool(cache.tile_pool, need)
+    return HookCache(**parts)
+
+
+def _grow_hash(
+    keys: np.ndarray, vals: tuple[np.ndarray, ...], names: tuple[str, ...]
+) -> dict[str, np.ndarray]:
+    """A hash table twice the size with every entry moved over."""
+    new_keys = np.full(keys.size * 2, EMPTY, dtype=np.int64)
+    new_vals = tuple(np.zeros(keys.size * 2, dtype=v.dtype) for v in vals)
+    rehash(keys, vals, new_keys, new_vals)
+    return {"keys": new_keys, **dict(zip(names, new_vals, strict=True))}
+
+
+def _grow_pool(pool: np.ndarray, need: int) -> np.ndarray:
+    """A pool with room for at least ``need`` entries, the old ones kept."""
+    size = pool.size
+    while size < need:
+        size *= 2
+    new = np.zeros(size, dtype=pool.dtype)
+    new[: pool.size] = pool
+    return new

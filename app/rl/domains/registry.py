@@ -1,0 +1,157 @@
+"""Versioned domain ids and everything the engine needs to know of each domain."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from app.rl.agents.config import (
+    PURSUIT_LEARNER,
+    SOCCER_LEARNER,
+    LearnerConfig,
+    PursuitOptions,
+    SoccerOptions,
+)
+from app.rl.domains import pursuit, pursuit_kernel, soccer, soccer_kernel
+from app.rl.hooks import DomainRules
+
+
+@dataclass(frozen=True)
+class ProcedureSpec:
+    """Plain data of a procedure (see protocols.Procedure)."""
+
+    train_games: int
+    batch_games: int
+    test_games: int
+    repetitions: int
+    description: str
+
+
+@dataclass(frozen=True)
+class DomainSpec:
+    """A domain: encodings, compiled loop, defaults and procedures."""
+
+    id: str
+    name: str
+    n_states: int
+    n_actions: int
+    learners: int
+    encode: Callable[[Any], int]
+    decode: Callable[[int], tuple[int, ...]]
+    is_state: Callable[[object], bool]
+    state_doc: str
+    lower_is_better: bool
+    score_name: str
+    learner: LearnerConfig
+    options_type: type
+    play: Callable[..., tuple[int, int]]
+    episode_size: int
+    score: Callable[[np.ndarray], float]
+    options_array: Callable[[Any], np.ndarray]
+    procedures: dict[str, ProcedureSpec] = field(default_factory=dict)
+
+    @property
+    def rules(self) -> DomainRules:
+        """What the hook checks need."""
+        return DomainRules(self.name, self.n_actions, self.is_state, self.state_doc)
+
+    def default_options(self) -> SoccerOptions | PursuitOptions:
+        """The domain's default study options."""
+        return self.options_type()  # type: ignore[no-any-return]
+
+
+def winning_ratio(results: np.ndarray) -> float:
+    """Learner wins / decided games (draws excluded); 0 when no game was decided."""
+    wins = int(np.count_nonzero(results > 0))
+    losses = int(np.count_nonzero(results < 0))
+    return wins / (wins + losses) if wins + losses else 0.0
+
+
+def mean_steps(results: np.ndarray) -> float:
+    """Mean iterations to capture (capped games count their cap)."""
+    return float(results.mean()) if results.size else float("nan")
+
+
+def soccer_options(options: SoccerOptions) -> np.ndarray:
+    """The compiled loop's option flags."""
+    return np.array([options.builtin_shaping, options.opponent_avoids_collisions,
+                     options.random_goal_potential, options.bootstrap_after_goal], dtype=np.int64)
+
+
+def pursuit_options(options: PursuitOptions) -> np.ndarray:
+    """The compiled loop's option flags."""
+    return np.array([options.double_update_after_capture], dtype=np.int64)
+
+
+SOCCER = DomainSpec(
+    id="soccer-v1",
+    name="soccer",
+    n_states=soccer.N_STATES,
+    n_actions=soccer.N_ACTIONS,
+    learners=1,
+    encode=soccer.encode,
+    decode=soccer.decode,
+    is_state=soccer.is_state,
+    state_doc="(me_x, me_y, opp_x, opp_y, i_have_ball) with x, y in 0-7 and the ball 0 or 1",
+    lower_is_better=False,
+    score_name="winning ratio",
+    learner=SOCCER_LEARNER,
+    options_type=SoccerOptions,
+    play=soccer_kernel.play,
+    episode_size=soccer_kernel.EP_SIZE,
+    score=winning_ratio,
+    options_array=soccer_options,
+    procedures={
+        "test": ProcedureSpec(1000, 50, 10_000, 1, "Participant test: 1,000 training games, "
+                              "10,000 greedy test games after every 50"),
+        "evaluate": ProcedureSpec(1000, 50, 10_000, 50, "Experiment 1 evaluation: the test "
+                                  "procedure, 50 repetitions"),
+        "evaluate-exp3": ProcedureSpec(2000, 50, 10_000, 350, "Experiment 3 evaluation: 2,000 "
+                                       "games, tests every 50, 350 repetitions"),
+    },
+)
+
+PURSUIT = DomainSpec(
+    id="pursuit-v1",
+    name="pursuit",
+    n_states=pursuit.N_STATES,
+    n_actions=pursuit.N_ACTIONS,
+    learners=2,
+    encode=pursuit.encode,
+    decode=pursuit.decode,
+    is_state=pursuit.is_state,
+    state_doc="(x_self - x_other, y_self - y_other, x_self - x_prey, y_self - y_prey), "
+              "each in -19..19",
+    lower_is_better=True,
+    score_name="steps to capture",
+    learner=PURSUIT_LEARNER,
+    options_type=PursuitOptions,
+    play=pursuit_kernel.play,
+    episode_size=pursuit_kernel.EP_SIZE,
+    score=mean_steps,
+    options_array=pursuit_options,
+    procedures={
+        "test": ProcedureSpec(100_000, 100, 0, 1, "Participant test: 100,000 training games, "
+                              "the mean steps of each 100-game batch"),
+        "evaluate": ProcedureSpec(200_000, 10_000, 10_000, 50, "Evaluation: 200,000 training "
+                                  "games, 10,000 greedy test games every 10,000, 50 repetitions"),
+        "evaluate-exp3": ProcedureSpec(10_000, 100, 10_000, 50, "Experiment 3 evaluation: "
+                                       "10,000 games, 10,000 test games every 100, 50 "
+                                       "repetitions"),
+    },
+)
+
+DOMAINS = {spec.id: spec for spec in (SOCCER, PURSUIT)}
+ALIASES = {"soccer": "soccer-v1", "pursuit": "pursuit-v1"}
+
+
+def get_domain(name: str) -> DomainSpec:
+    """A domain by versioned id or short name."""
+    key = ALIASES.get(name, name)
+    if key not in DOMAINS:
+        known = ", ".join(sorted([*DOMAINS, *ALIASES]))
+        raise KeyError(f"unknown domain {name!r}; known: {known}")
+    return DOMAINS[key]

@@ -1,0 +1,199 @@
+"""Runs games on the compiled path: allocates the tables, bridges to the participant's hooks.
+
+The compiled loop calls back into Python only when a hook's answer is not cached yet; the
+bridge calls the participant's function once per distinct input, validates the answer and
+writes it where the loop reads it. A failure is kept here and raised once the loop returns.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Hashable
+from typing import Any
+
+import numpy as np
+
+from app.rl.agents.config import AgentSpec
+from app.rl.agents.kernels import FAILED, GROW, OK
+from app.rl.agents.tables import (
+    ABSTRACT,
+    MAX_PAIRS,
+    MAX_TILES,
+    RAW,
+    TILE_CAPACITY,
+    TILES,
+    HookCache,
+    Learner,
+    grown,
+    new_cache,
+    new_learner,
+)
+from app.rl.domains.registry import DomainSpec
+from app.rl.hooks import HookError, Hooks, as_hook_error
+
+ABSTRACT_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
+TILES_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
+SHAPING_CB = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
+SIMILAR_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
+
+
+class Bridge:
+    """The callbacks the compiled loop makes on a cache miss."""
+
+    def __init__(self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache) -> None:
+        self.hooks = hooks
+        self.domain = domain
+        self.scratch_key = cache.scratch_key
+        self.scratch_sigma = cache.scratch_sigma
+        self.error: HookError | None = None
+        self.abstract_ids: dict[Hashable, int] = {}
+        self.tile_ids: dict[Hashable, int] = {}
+        self.callbacks = (
+            ABSTRACT_CB(self._guard(self.abstract, -1)),
+            TILES_CB(self._guard(self.tiles, -1)),
+            SHAPING_CB(self._guard(self.shaping, float("nan"))),
+            SIMILAR_CB(self._guard(self.similar, -1)),
+        )
+        # The compiled loop holds only the addresses; self.callbacks keeps them alive.
+        self.addresses = np.array(
+            [ctypes.cast(cb, ctypes.c_void_p).value for cb in self.callbacks], dtype=np.int64
+        )
+
+    def _guard(self, method: Any, failed: Any) -> Any:
+        """Wrap a callback: any exception is kept and answered with ``failed``."""
+
+        def callback(*args: int) -> Any:
+            try:
+                return method(*args)
+            except BaseException as error:
+                self.error = as_hook_error(error)
+                return failed
+
+        return callback
+
+    def _hooks(self) -> Hooks:
+        """The participant's hooks (a callback without them is a platform fault)."""
+        if self.hooks is None:
+            raise HookError("internal", "internal error: a hook was called for an agent without one")
+        return self.hooks
+
+    def abstract(self, s: int) -> int:
+        """Row of the abstract state of state index ``s``."""
+        key = self._hooks().abstract(self.domain.decode(s))
+        return self.abstract_ids.setdefault(key, len(self.abstract_ids))
+
+    def tiles(self, s: int) -> int:
+        """Write the tile rows of state index ``s`` into the scratch buffer; their count."""
+        keys = self._hooks().tiles(self.domain.decode(s))
+        if len(keys) > MAX_TILES:
+            raise HookError("limit", f"tiles returned {len(keys)} tiles; at most {MAX_TILES}",
+                            "tiles", self._hooks()._def_line("tiles"))
+        rows = {self.tile_ids.setdefault(key, len(self.tile_ids)) for key in keys}
+        if len(self.tile_ids) > TILE_CAPACITY:
+            raise HookError("limit", f"tiles used more than {TILE_CAPACITY} distinct tiles",
+                            "tiles", self._hooks()._def_line("tiles"))
+        for i, row in enumerate(sorted(rows)):
+            self.scratch_key[i] = row
+        return len(rows)
+
+    def shaping(self, s: int, a: int, s2: int) -> float:
+        """The shaping reward of a transition given by state indices."""
+        decode = self.domain.decode
+        return self._hooks().shaping(decode(s), a, decode(s2))
+
+    def similar(self, s: int, a: int) -> int:
+        """Write the similar pairs of (s, a) into the scratch buffers; their count.
+
+        The pair itself is the platform's (sigma 1) and is dropped; repeats keep their
+        largest sigma; sigma 0 pairs change nothing and are dropped.
+        """
+        pairs = self._hooks().similar(self.domain.decode(s), a)
+        n_actions = self.domain.n_actions
+        best: dict[int, float] = {}
+        for state, action, sigma in pairs:
+            key = self.domain.encode(state) * n_actions + action
+            if sigma > 0.0 and key != s * n_actions + a and sigma > best.get(key, 0.0):
+                best[key] = sigma
+        if len(best) > MAX_PAIRS:
+            raise HookError("limit", f"similar returned {len(best)} pairs; at most {MAX_PAIRS}",
+                            "similar", self._hooks()._def_line("similar"))
+        for i, (key, sigma) in enumerate(best.items()):
+            self.scratch_key[i] = key
+            self.scratch_sigma[i] = sigma
+        return len(best)
+
+
+def feature_mode(spec: AgentSpec) -> int:
+    """How states map to weight rows for this agent."""
+    if spec.condition == "QA":
+        return TILES if spec.tile_coding else ABSTRACT
+    return RAW
+
+
+class Trainer:
+    """One agent (one learner per predator) learning and playing on the compiled path."""
+
+    def __init__(
+        self, domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator
+    ) -> None:
+        self.domain = domain
+        self.spec = spec
+        self.rng = rng
+        mode = feature_mode(spec)
+        uses_shaping = "R" in spec.condition[1:]
+        uses_similar = "S" in spec.condition[1:]
+        self.cache = new_cache(domain.n_states, mode, uses_shaping, uses_similar)
+        rows = TILE_CAPACITY if mode == TILES else domain.n_states
+        self.learners = [new_learner(rows, domain.n_actions, spec.learner)
+                         for _ in range(domain.learners)]
+        self.bridge = Bridge(hooks, domain, self.cache)
+        self.cfg = np.array([mode, uses_shaping, uses_similar, spec.learner.ties_random,
+                             domain.n_actions, domain.n_states], dtype=np.int64)
+        learner = spec.learner
+        self.par = np.array([learner.alpha, learner.gamma, learner.epsilon, learner.lam,
+                             learner.trace_cutoff], dtype=np.float64)
+        self.opts = domain.options_array(spec.options)
+        self.ep = np.zeros(domain.episode_size, dtype=np.int64)
+        self.stats = np.zeros(1, dtype=np.int64)
+
+    @property
+    def env_steps(self) -> int:
+        """Environment iterations so far."""
+        return int(self.stats[0])
+
+    @property
+    def q_updates(self) -> int:
+        """Weight updates so far."""
+        return sum(int(learner.count[1]) for learner in self.learners)
+
+    @property
+    def hook_calls(self) -> int:
+        """Calls of the participant's functions so far."""
+        return self.bridge.hooks.calls if self.bridge.hooks else 0
+
+    def play(self, n_games: int, learning: bool) -> np.ndarray:
+        """Play ``n_games`` whole games; each game's outcome (the domain's raw result)."""
+        results = np.zeros(n_games, dtype=np.int64)
+        done = 0
+        self.ep[0] = 0  # a batch starts a fresh game
+        while done < n_games:
+            status, ended = self._kernel(n_games - done, learning, results[done:])
+            done += ended
+            if status == GROW:
+                self.cache = grown(self.cache, self.domain.learners)
+            elif status == FAILED:
+                raise self.bridge.error or HookError("internal", "internal error: a hook failed")
+            elif status != OK:
+                raise RuntimeError(f"unexpected kernel status {status}")
+        return results
+
+    def _kernel(self, n_games: int, learning: bool, results: np.ndarray) -> tuple[int, int]:
+        """One call of the domain's compiled loop."""
+        args = (self.cache, self.cfg, self.par, self.opts, self.bridge.addresses, self.rng,
+                results, self.stats)
+        status, ended = self.domain.play(n_games, learning, self.ep, *self.learners, *args)
+        return int(status), int(ended)
+
+    def learner(self, index: int = 0) -> Learner:
+        """A learner's tables (for tests and replays)."""
+        return self.learners[index]

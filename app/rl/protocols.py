@@ -1,0 +1,196 @@
+"""The study's procedures as data, run batch by batch; scores and the beneficial verdict.
+
+A procedure trains for ``train_games`` games in batches of ``batch_games``. After each
+batch the point of the curve is either the mean result of ``test_games`` greedy games
+played without learning, shaping or similarity, or (``test_games == 0``) the mean result of
+the batch's own training games. Every repetition draws from its own generator, spawned
+from the run's seed, so a run is reproducible bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from app.rl.agents.config import AgentSpec
+from app.rl.domains.registry import DomainSpec
+from app.rl.engine import Trainer
+from app.rl.hooks import Hooks
+
+
+@dataclass(frozen=True)
+class Procedure:
+    """A test or evaluation procedure."""
+
+    name: str
+    train_games: int
+    batch_games: int
+    test_games: int
+    repetitions: int = 1
+    description: str = ""
+
+    @property
+    def points(self) -> int:
+        """Points on the curve."""
+        return self.train_games // self.batch_games
+
+
+@dataclass(frozen=True)
+class Batch:
+    """One point of one repetition's curve, as it becomes ready."""
+
+    repetition: int
+    games: int
+    score: float
+
+
+@dataclass
+class RunResult:
+    """A finished run: the curve (mean over repetitions), its scores and its costs."""
+
+    domain: str
+    condition: str
+    protocol: str
+    seed: int
+    lower_is_better: bool
+    curves: list[list[float]] = field(default_factory=list)
+    games: list[int] = field(default_factory=list)
+    env_steps: int = 0
+    q_updates: int = 0
+    hook_calls: int = 0
+    seconds: float = 0.0
+    agent: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def mean_curve(self) -> list[float]:
+        """Mean over repetitions at each point."""
+        return [float(v) for v in np.mean(np.array(self.curves), axis=0)] if self.curves else []
+
+    @property
+    def stderr_curve(self) -> list[float]:
+        """Standard error over repetitions at each point (0 with one repetition)."""
+        if len(self.curves) < 2:
+            return [0.0] * len(self.games)
+        data = np.array(self.curves)
+        return [float(v) for v in data.std(axis=0, ddof=1) / math.sqrt(len(self.curves))]
+
+    @property
+    def average(self) -> float:
+        """Average score: the mean of the curve's points."""
+        return float(np.mean(self.curves)) if self.curves else math.nan
+
+    @property
+    def asymptotic(self) -> float:
+        """Asymptotic score: the mean over repetitions of the last point."""
+        return float(np.mean([c[-1] for c in self.curves])) if self.curves else math.nan
+
+    def as_dict(self) -> dict[str, Any]:
+        """The run as plain data (the ``--json`` output)."""
+        return {
+            "domain": self.domain,
+            "condition": self.condition,
+            "protocol": self.protocol,
+            "seed": self.seed,
+            "repetitions": len(self.curves),
+            "batches": [
+                {"games": g, "score": s, "stderr": e}
+                for g, s, e in zip(self.games, self.mean_curve, self.stderr_curve, strict=True)
+            ],
+            "curves": self.curves,
+            "average": self.average,
+            "asymptotic": self.asymptotic,
+            "lower_is_better": self.lower_is_better,
+            "env_steps": self.env_steps,
+            "q_updates": self.q_updates,
+            "hook_calls": self.hook_calls,
+            "seconds": self.seconds,
+            "agent": self.agent,
+            "error": None,
+        }
+
+
+def batch_sizes(domain: DomainSpec, spec: AgentSpec, procedure: Procedure) -> tuple[int, int]:
+    """Training and test games per batch, honouring the study code's off-by-one option."""
+    short = int(getattr(spec.options, "short_batches", False))
+    test = procedure.test_games - short if procedure.test_games else 0
+    return procedure.batch_games - short, test
+
+
+def iter_repetition(
+    domain: DomainSpec,
+    spec: AgentSpec,
+    hooks: Hooks | None,
+    procedure: Procedure,
+    rng: np.random.Generator,
+    repetition: int = 0,
+    trainer_out: list[Trainer] | None = None,
+) -> Iterator[Batch]:
+    """One repetition of a procedure, yielding each point as soon as it is measured."""
+    trainer = Trainer(domain, spec, hooks, rng)
+    if trainer_out is not None:
+        trainer_out.append(trainer)
+    train, test = batch_sizes(domain, spec, procedure)
+    for point in range(procedure.points):
+        results = trainer.play(train, learning=True)
+        if test:
+            results = trainer.play(test, learning=False)
+        games = (point + 1) * procedure.batch_games
+        yield Batch(repetition, games, domain.score(results))
+
+
+def repetition_rngs(seed: int, repetitions: int) -> list[np.random.Generator]:
+    """Independent generators for each repetition, the same for a seed whatever the count."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(repetitions)]
+
+
+def run_procedure(
+    domain: DomainSpec,
+    spec: AgentSpec,
+    hooks: Hooks | None,
+    procedure: Procedure,
+    seed: int = 0,
+    repetitions: int | None = None,
+    on_batch: Callable[[Batch], None] | None = None,
+) -> RunResult:
+    """Run every repetition; ``on_batch`` sees each point as it comes."""
+    count = repetitions or procedure.repetitions
+    result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
+                       agent=spec.as_dict())
+    result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
+    started = time.perf_counter()
+    for index, rng in enumerate(repetition_rngs(seed, count)):
+        trainers: list[Trainer] = []
+        curve = []
+        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers):
+            curve.append(batch.score)
+            if on_batch:
+                on_batch(batch)
+        result.curves.append(curve)
+        result.env_steps += trainers[0].env_steps
+        result.q_updates += trainers[0].q_updates
+    result.hook_calls = hooks.calls if hooks else 0
+    result.seconds = time.perf_counter() - started
+    return result
+
+
+def beneficial(candidate: RunResult, baseline: RunResult) -> bool:
+    """Beneficial: better than the same-procedure baseline on average or asymptotic score."""
+    sign = -1.0 if candidate.lower_is_better else 1.0
+    return (
+        sign * (candidate.average - baseline.average) > 0
+        or sign * (candidate.asymptotic - baseline.asymptotic) > 0
+    )
+
+
+def get_procedure(domain: DomainSpec, name: str) -> Procedure:
+    """A domain's procedure by name (test, evaluate, evaluate-exp3)."""
+    if name not in domain.procedures:
+        raise KeyError(f"{domain.id} has no procedure {name!r}; known: {sorted(domain.procedures)}")
+    data = domain.procedures[name]
+    return Procedure(name, data.train_games, data.batch_games, data.test_games,
+                     data.repetitions, data.description)
