@@ -164,7 +164,7 @@ class Trainer:
     @property
     def q_updates(self) -> int:
         """Weight updates so far."""
-        return sum(int(learner.count[1]) for learner in self.learners)
+        return sum(int(learner.counters[1]) for learner in self.learners)
 
     @property
     def hook_calls(self) -> int:

@@ -149,7 +149,7 @@ class Hooks:
 
     def function(self, name: str) -> Callable[..., Any]:
         """The participant's function ``name``."""
-        return self.namespace[name]  # type: ignore[no-any-return]
+        return self.namespace[name]
 
     def has(self, name: str) -> bool:
         """Whether the file defines ``name``."""
@@ -195,7 +195,7 @@ class Hooks:
             raise self._bad("return_type", "abstract",
                             f"abstract must return a hashable value (a tuple, int or str), "
                             f"got {type(value).__name__}", value) from None
-        return value  # type: ignore[no-any-return]
+        return value
 
     def tiles(self, state: tuple[int, ...]) -> list[Hashable]:
         """The active tiles; a non-empty list of hashable keys."""

@@ -196,14 +196,14 @@ def add_to(learner, cache, cfg, s, a, amount, rows, cbs):  # type: ignore[no-unt
     """Add ``amount`` to the weights (s, a) activates; OK or FAILED."""
     if cfg[C_MODE] == RAW:
         learner.q[s, a] += amount
-        learner.count[1] += 1
+        learner.counters[1] += 1
         return OK
     n = active_rows(cache, cfg, s, rows, cbs)
     if n < 0:
         return FAILED
     for i in range(n):
         learner.q[rows[i], a] += amount
-    learner.count[1] += n
+    learner.counters[1] += n
     return OK
 
 
@@ -213,13 +213,13 @@ def set_trace(learner, cfg, row, a, e):  # type: ignore[no-untyped-def]
     flat = row * cfg[C_ACTIONS] + a
     pos = learner.tr_pos[flat]
     if pos == EMPTY:
-        pos = learner.count[0]
+        pos = learner.counters[0]
         if pos >= learner.tr_index.size:
             return FAILED
         learner.tr_index[pos] = flat
         learner.tr_e[pos] = e
         learner.tr_pos[flat] = pos
-        learner.count[0] = pos + 1
+        learner.counters[0] = pos + 1
     elif learner.tr_e[pos] < e:
         learner.tr_e[pos] = e
     return OK
@@ -242,17 +242,17 @@ def apply_traces(learner, cfg, step):  # type: ignore[no-untyped-def]
     """w += step * e for every traced weight."""
     n_actions = cfg[C_ACTIONS]
     q = learner.q
-    for i in range(learner.count[0]):
+    for i in range(learner.counters[0]):
         flat = learner.tr_index[i]
         q[flat // n_actions, flat % n_actions] += step * learner.tr_e[i]
-    learner.count[1] += learner.count[0]
+    learner.counters[1] += learner.counters[0]
 
 
 @hot
 def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
     """Multiply every trace by ``factor``, dropping those below ``cutoff``; 0 cuts them all."""
     kept = 0
-    for i in range(learner.count[0]):
+    for i in range(learner.counters[0]):
         flat = learner.tr_index[i]
         e = learner.tr_e[i] * factor
         if e >= cutoff and factor > 0.0:
@@ -262,7 +262,7 @@ def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
             kept += 1
         else:
             learner.tr_pos[flat] = EMPTY
-    learner.count[0] = kept
+    learner.counters[0] = kept
 
 
 @hot

@@ -37,7 +37,7 @@ class Learner(NamedTuple):
     tr_index: np.ndarray  # int64 [TRACE_CAPACITY]: flat weight index row * actions + action
     tr_e: np.ndarray  # float64 [TRACE_CAPACITY]
     tr_pos: np.ndarray  # int32 [rows * actions]: position in tr_index, or -1
-    count: np.ndarray  # int64 [2]: live traces, weight updates
+    counters: np.ndarray  # int64 [2]: live traces, weight updates
 
 
 class HookCache(NamedTuple):
@@ -73,7 +73,7 @@ def big_array(shape: tuple[int, ...], dtype: type, fill: float = 0) -> np.ndarra
     mapping = mmap.mmap(-1, size)
     if hasattr(mmap, "MADV_HUGEPAGE"):
         mapping.madvise(mmap.MADV_HUGEPAGE)
-    array = np.frombuffer(mapping, dtype=dtype).reshape(shape)
+    array: np.ndarray = np.frombuffer(mapping, dtype=dtype).reshape(shape)
     if fill:
         array.fill(fill)
     return array
@@ -88,7 +88,7 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
         tr_index=np.zeros(capacity, dtype=np.int64),
         tr_e=np.zeros(capacity, dtype=np.float64),
         tr_pos=big_array((rows * actions if traced else 1,), np.int32, EMPTY),
-        count=np.zeros(2, dtype=np.int64),
+        counters=np.zeros(2, dtype=np.int64),
     )
 
 

@@ -29,7 +29,7 @@ Version history:
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -168,7 +168,7 @@ class PursuitEnv:
     predator 2, redrawn until distinct), then per step the prey's draws.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(self, max_iterations: int = MAX_ITERATIONS) -> None:
         self.max_iterations = max_iterations

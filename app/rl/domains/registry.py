@@ -60,7 +60,7 @@ class DomainSpec:
 
     def default_options(self) -> SoccerOptions | PursuitOptions:
         """The domain's default study options."""
-        return self.options_type()  # type: ignore[no-any-return]
+        return self.options_type()
 
 
 def winning_ratio(results: np.ndarray) -> float:

@@ -25,7 +25,7 @@ Version history:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -217,7 +217,7 @@ class SoccerEnv:
     opponent's goal row (when it holds the ball), then the order coin.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(self, avoid_collisions: bool = False, max_moves: int = MAX_MOVES) -> None:
         self.avoid_collisions = avoid_collisions

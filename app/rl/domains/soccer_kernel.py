@@ -80,10 +80,8 @@ def opponent(ep, rng, avoid):  # type: ignore[no-untyped-def]
     goal_row = ROW_A if int(rng.random() * 2) == 0 else ROW_B
     move = toward(ox, oy, -1, goal_row)
     if avoid and ox + DX[move] == ep[ME_X] and oy + DY[move] == ep[ME_Y]:
-        if move == 0 or move == 1:
-            other = 2
-        else:
-            other = 0 if goal_row < oy else 1
+        vertical = move == 0 or move == 1
+        other = 2 if vertical else (0 if goal_row < oy else 1)
         tx, ty = ox + DX[other], oy + DY[other]
         if inside(tx, ty) and not (tx == ep[ME_X] and ty == ep[ME_Y]):
             return other

@@ -1,0 +1,26 @@
+"""Compile every compiled path once, so that numba's disk cache is full before anyone waits."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from app.rl.agents.config import AgentSpec
+from app.rl.agents.tables import grown, new_cache
+from app.rl.domains.registry import DOMAINS
+from app.rl.engine import Trainer
+
+
+def warm_all() -> float:
+    """Play a few games of every domain, learning and greedy; the seconds it took."""
+    started = time.perf_counter()
+    for domain in DOMAINS.values():
+        spec = AgentSpec("Q", domain.learner, domain.default_options())
+        trainer = Trainer(domain, spec, None, np.random.default_rng(0))
+        trainer.play(1, learning=True)
+        trainer.play(1, learning=False)
+    cache = new_cache(8, 0, True, True)
+    cache.used[:] = cache.shape_keys.size
+    grown(cache, 1)
+    return time.perf_counter() - started
