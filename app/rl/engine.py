@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from app.rl.agents.config import AgentSpec
-from app.rl.agents.kernels import FAILED, GROW, OK
+from app.rl.agents.kernels import CB_SHAPING, CB_SIMILAR, FAILED, GROW, OK
 from app.rl.agents.tables import (
     ABSTRACT,
     MAX_PAIRS,
@@ -30,6 +30,7 @@ from app.rl.agents.tables import (
 )
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import HookError, Hooks, as_hook_error
+from app.rl.native import FaultWatch, NativeHooks, compile_hooks
 
 ABSTRACT_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
 TILES_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
@@ -40,8 +41,10 @@ SIMILAR_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
 class Bridge:
     """The callbacks the compiled loop makes on a cache miss."""
 
-    def __init__(self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache) -> None:
+    def __init__(self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache,
+                 native: NativeHooks | None = None) -> None:
         self.hooks = hooks
+        self.native = native
         self.domain = domain
         self.scratch_key = cache.scratch_key
         self.scratch_sigma = cache.scratch_sigma
@@ -58,6 +61,25 @@ class Bridge:
         self.addresses = np.array(
             [ctypes.cast(cb, ctypes.c_void_p).value for cb in self.callbacks], dtype=np.int64
         )
+        if native:
+            for index, name in ((CB_SHAPING, "shaping"), (CB_SIMILAR, "similar")):
+                if name in native.addresses:
+                    self.addresses[index] = native.addresses[name]
+
+    def explain_fault(self, fault: np.ndarray) -> HookError:
+        """The error behind a failed callback: kept from Python, or reproduced in Python."""
+        if self.error is not None:
+            return self.error
+        which, s, a, s2 = (int(v) for v in fault[1:5])
+        try:
+            if which == CB_SHAPING:
+                self.shaping(s, a, s2)
+            elif which == CB_SIMILAR:
+                self.similar(s, a)
+        except HookError as error:
+            return error
+        return HookError("internal", "internal error: a compiled participant function failed "
+                         "where its Python form did not; the researcher has been notified")
 
     def _guard(self, method: Any, failed: Any) -> Any:
         """Wrap a callback: any exception is kept and answered with ``failed``."""
@@ -130,11 +152,25 @@ def feature_mode(spec: AgentSpec) -> int:
     return RAW
 
 
+def native_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
+    """The hooks' compiled forms, made once per loaded file and domain."""
+    key = f"native:{domain.id}"
+    if key not in hooks.memo:
+        hooks.memo[key] = compile_hooks(hooks, domain)
+    native: NativeHooks = hooks.memo[key]
+    return native
+
+
 class Trainer:
     """One agent (one learner per predator) learning and playing on the compiled path."""
 
     def __init__(
-        self, domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator
+        self,
+        domain: DomainSpec,
+        spec: AgentSpec,
+        hooks: Hooks | None,
+        rng: np.random.Generator,
+        compiled_hooks: bool = True,
     ) -> None:
         self.domain = domain
         self.spec = spec
@@ -142,13 +178,21 @@ class Trainer:
         mode = feature_mode(spec)
         uses_shaping = "R" in spec.condition[1:]
         uses_similar = "S" in spec.condition[1:]
-        self.cache = new_cache(domain.n_states, mode, uses_shaping, uses_similar)
+        native = native_hooks(hooks, domain) if hooks and compiled_hooks else None
+        compiled = native.addresses if native else {}
+        # Compiled hooks are called every time instead of cached (in RAW mode for similar,
+        # where no other callback can clobber the scratch buffers before the answer is used).
+        direct_shaping = "shaping" in compiled
+        direct_similar = "similar" in compiled and mode == RAW
+        self.cache = new_cache(domain.n_states, mode, uses_shaping and not direct_shaping,
+                               uses_similar and not direct_similar)
         rows = TILE_CAPACITY if mode == TILES else domain.n_states
         self.learners = [new_learner(rows, domain.n_actions, spec.learner)
                          for _ in range(domain.learners)]
-        self.bridge = Bridge(hooks, domain, self.cache)
+        self.bridge = Bridge(hooks, domain, self.cache, native)
         self.cfg = np.array([mode, uses_shaping, uses_similar, spec.learner.ties_random,
-                             domain.n_actions, domain.n_states], dtype=np.int64)
+                             domain.n_actions, domain.n_states, direct_shaping, direct_similar],
+                            dtype=np.int64)
         learner = spec.learner
         self.par = np.array([learner.alpha, learner.gamma, learner.epsilon, learner.lam,
                              learner.trace_cutoff], dtype=np.float64)
@@ -177,12 +221,13 @@ class Trainer:
         done = 0
         self.ep[0] = 0  # a batch starts a fresh game
         while done < n_games:
-            status, ended = self._kernel(n_games - done, learning, results[done:])
+            with FaultWatch():
+                status, ended = self._kernel(n_games - done, learning, results[done:])
             done += ended
             if status == GROW:
                 self.cache = grown(self.cache, self.domain.learners)
             elif status == FAILED:
-                raise self.bridge.error or HookError("internal", "internal error: a hook failed")
+                raise self.bridge.explain_fault(self.cache.fault)
             elif status != OK:
                 raise RuntimeError(f"unexpected kernel status {status}")
         return results

@@ -146,6 +146,8 @@ class Hooks:
         self.rules = rules
         self.filename = filename
         self.calls = 0
+        self.memo: dict[str, Any] = {}
+        """What the engine derives from these functions once (their compiled forms)."""
 
     def function(self, name: str) -> Callable[..., Any]:
         """The participant's function ``name``."""

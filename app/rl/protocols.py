@@ -129,9 +129,10 @@ def iter_repetition(
     rng: np.random.Generator,
     repetition: int = 0,
     trainer_out: list[Trainer] | None = None,
+    compiled_hooks: bool = True,
 ) -> Iterator[Batch]:
     """One repetition of a procedure, yielding each point as soon as it is measured."""
-    trainer = Trainer(domain, spec, hooks, rng)
+    trainer = Trainer(domain, spec, hooks, rng, compiled_hooks)
     if trainer_out is not None:
         trainer_out.append(trainer)
     train, test = batch_sizes(domain, spec, procedure)
@@ -156,8 +157,12 @@ def run_procedure(
     seed: int = 0,
     repetitions: int | None = None,
     on_batch: Callable[[Batch], None] | None = None,
+    compiled_hooks: bool = True,
 ) -> RunResult:
-    """Run every repetition; ``on_batch`` sees each point as it comes."""
+    """Run every repetition; ``on_batch`` sees each point as it comes.
+
+    ``compiled_hooks=False`` keeps the participant's functions in Python (same results).
+    """
     count = repetitions or procedure.repetitions
     result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
                        agent=spec.as_dict())
@@ -166,7 +171,9 @@ def run_procedure(
     for index, rng in enumerate(repetition_rngs(seed, count)):
         trainers: list[Trainer] = []
         curve = []
-        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers):
+        batches = iter_repetition(domain, spec, hooks, procedure, rng, index, trainers,
+                                  compiled_hooks)
+        for batch in batches:
             curve.append(batch.score)
             if on_batch:
                 on_batch(batch)

@@ -93,9 +93,6 @@ def test_learner_move_off_the_field_is_ignored(pos, move, ball):
 def test_opponent_move_off_the_field_is_ignored(pos, move, ball):
     field = Field(4, 4, *pos, ball)
     before = field.state()
-    # Column 0 rows 3/4 moving LEFT with the ball is a goal, not an ignored move.
-    if move == LEFT and pos[0] == 0 and pos[1] in GOAL_ROWS and ball == 0:
-        pytest.skip("a goal")
     assert soccer.move_opponent(field, move) == 0
     assert field.state() == before
 
@@ -195,36 +192,56 @@ def test_near_misses_do_not_score(state, move):
 def test_goals_through_the_environment_end_the_game():
     # Learner carries the ball at (7, 3); the opponent (chasing, far away) moves UP.
     env = env_at((7, 3, 2, 6, 1), FakeRng(0.1))  # order coin < 0.5: learner first
-    state, reward, terminated, truncated, info = env.step(RIGHT)
+    _, reward, terminated, truncated, info = env.step(RIGHT)
     assert (reward, terminated, truncated) == (1.0, True, False)
     assert info["opponent"] == UP
     # The opponent carries the ball at (0, 4), its goal row draw picks row 4 -> LEFT.
     env = env_at((5, 0, 0, 4, 0), FakeRng(0.9, 0.9))  # row 4, then opponent first
-    state, reward, terminated, truncated, info = env.step(STAY)
+    _, reward, terminated, truncated, info = env.step(STAY)
     assert info["opponent"] == LEFT
     assert (reward, terminated, truncated) == (-1.0, True, False)
 
 
 def test_first_movers_goal_ends_the_turn():
-    # Learner scores first: the chasing opponent's steal (UP onto the learner) never runs.
-    env = env_at((7, 3, 7, 4, 1), FakeRng(0.1))
+    # Learner scores first: the chasing opponent's move (UP) never runs.
+    env = env_at((7, 3, 2, 6, 1), FakeRng(0.1))
     state, reward, terminated, _, info = env.step(RIGHT)
     assert info["opponent"] == UP
     assert reward == 1.0 and terminated
-    assert state == (7, 3, 7, 4, 1)
-    # Same position, opponent first: it steals the ball, the learner's RIGHT is off the field.
-    env = env_at((7, 3, 7, 4, 1), FakeRng(0.9))
-    state, reward, terminated, truncated, _ = env.step(RIGHT)
-    assert (reward, terminated, truncated) == (0.0, False, False)
-    assert state == (7, 3, 7, 4, 0)
+    assert state == (7, 3, 2, 6, 1)
+    # Opponent first: it moves, then the learner scores.
+    env = env_at((7, 3, 2, 6, 1), FakeRng(0.9))
+    state, reward, terminated, _, _ = env.step(RIGHT)
+    assert reward == 1.0 and terminated
+    assert state == (7, 3, 2, 5, 1)
     # Opponent scores first: the learner's move (UP) does not happen.
     field = Field(1, 3, 0, 3, 0)
     assert soccer.play_turn(field, UP, LEFT, learner_first=False) == -1
     assert field.state() == (1, 3, 0, 3, 0)
-    # Learner first: it bumps into the carrier and takes the ball, so no goal.
+    # Learner first: its move happens, then the opponent scores.
     field = Field(1, 3, 0, 3, 0)
-    assert soccer.play_turn(field, LEFT, LEFT, learner_first=True) == 0
-    assert field.state() == (1, 3, 0, 3, 1)
+    assert soccer.play_turn(field, UP, LEFT, learner_first=True) == -1
+    assert field.state() == (1, 2, 0, 3, 0)
+
+
+def test_order_decides_the_turn():
+    # The learner carries the ball into the opponent standing in front of the left goal.
+    # Learner first: the ball passes, then the opponent walks into its goal.
+    field = Field(1, 3, 0, 3, 1)
+    assert soccer.play_turn(field, LEFT, LEFT, learner_first=True) == -1
+    # Opponent first: its LEFT without the ball is off the field; then the ball passes.
+    field = Field(1, 3, 0, 3, 1)
+    assert soccer.play_turn(field, LEFT, LEFT, learner_first=False) == 0
+    assert field.state() == (1, 3, 0, 3, 0)
+
+
+def test_a_chaser_bumping_into_the_carrier_does_not_take_the_ball():
+    # Only the mover's ball passes: the opponent without the ball bumping changes nothing.
+    env = env_at((7, 3, 7, 4, 1), FakeRng(0.9))  # opponent (chasing UP) first
+    state, reward, terminated, _, info = env.step(RIGHT)
+    assert info["opponent"] == UP
+    assert reward == 1.0 and terminated
+    assert state == (7, 3, 7, 4, 1)
 
 
 def test_draw_after_81_moves():
@@ -303,10 +320,9 @@ def test_opponent_policy(state, u):
     else:
         # Chase: no draw, vertical first, then horizontal.
         assert rng.used == 0
-        if me_y != opp_y:
-            expected = UP if me_y < opp_y else DOWN
-        else:
-            expected = RIGHT if me_x > opp_x else LEFT
+        vertical = UP if me_y < opp_y else DOWN
+        horizontal = RIGHT if me_x > opp_x else LEFT
+        expected = vertical if me_y != opp_y else horizontal
     assert move == expected
 
 
@@ -330,9 +346,9 @@ def test_opponent_chase_examples():
 
 
 def test_opponent_avoiding_collisions_turns_aside():
-    # Attacking LEFT into the learner: turns toward the goal row (here DOWN to row 4).
+    # Attacking LEFT into the learner (goal row 3 reached): turns aside, DOWN.
     state = (3, 3, 4, 3, 0)
-    assert soccer.opponent_action(state, FakeRng(0.7), avoid_collisions=True) == DOWN  # type: ignore[arg-type]
+    assert soccer.opponent_action(state, FakeRng(0.2), avoid_collisions=True) == DOWN  # type: ignore[arg-type]
     # Vertical move into the learner: turns LEFT instead.
     state = (4, 2, 4, 1, 0)
     assert soccer.opponent_action(state, FakeRng(0.2), avoid_collisions=True) == LEFT  # type: ignore[arg-type]

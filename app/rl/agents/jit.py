@@ -1,8 +1,39 @@
-"""The two ways engine code is compiled."""
+"""The ways engine code is compiled, and where the compiled code is cached.
+
+numba's disk cache checks only the timestamp of the file a function is in, not of the
+functions it calls from other files; after a change to a helper it would load stale code.
+So the cache lives in a folder named after a hash of the whole engine's source: any change
+to the engine starts a fresh cache.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 import numba as nb
+
+ENGINE = Path(__file__).resolve().parent.parent
+
+
+def engine_hash() -> str:
+    """A short hash of every source file of the engine."""
+    digest = hashlib.sha256()
+    for path in sorted(ENGINE.rglob("*.py")):
+        digest.update(path.relative_to(ENGINE).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """SASSLAB_NUMBA_CACHE, else the user's cache folder, per engine version."""
+    base = os.environ.get("SASSLAB_NUMBA_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "sasslab", "numba")
+    return Path(base) / engine_hash()
+
+
+nb.config.CACHE_DIR = str(cache_dir())
 
 hot = nb.njit(cache=True, _nrt=False)
 """For helpers that allocate nothing: without reference counting, a call costs nothing.
@@ -12,4 +43,4 @@ increment and decrement per array per call, which dominated the step time.
 """
 
 loop = nb.njit(cache=True)
-"""For the top-level loops, which allocate their scratch buffers."""
+"""For functions that allocate (the top-level loops, their scratch buffers)."""

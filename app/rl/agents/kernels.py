@@ -6,7 +6,9 @@ weights for a. The participant's functions are reached through ctypes callbacks 
 cache miss; a callback that failed answers -1 (or NaN) and the step returns FAILED, leaving
 the error with the Python side.
 
-``cfg`` (int64): mode, uses shaping, uses similar, ties random, actions, states.
+``cfg`` (int64): mode, uses shaping, uses similar, ties random, actions, states, and
+whether shaping and similar are called directly instead of cached (compiled hooks answer
+in nanoseconds, faster than a cache lookup that misses the CPU caches).
 ``par`` (float64): alpha, gamma, epsilon, lambda, trace cut-off.
 """
 
@@ -27,7 +29,7 @@ from app.rl.agents.tables import (
     slot,
 )
 
-C_MODE, C_SHAPING, C_SIMILAR, C_TIES, C_ACTIONS, C_STATES = 0, 1, 2, 3, 4, 5
+C_MODE, C_SHAPING, C_SIMILAR, C_TIES, C_ACTIONS, C_STATES, C_DIRECT_SHAPING, C_DIRECT_SIMILAR = range(8)
 P_ALPHA, P_GAMMA, P_EPSILON, P_LAMBDA, P_CUTOFF = 0, 1, 2, 3, 4
 OK, FAILED, GROW = 0, 1, 2
 CB_ABSTRACT, CB_TILES, CB_SHAPING, CB_SIMILAR = 0, 1, 2, 3
@@ -153,16 +155,33 @@ def choose(vals, n_actions, epsilon, ties_random, rng):  # type: ignore[no-untyp
 
 
 @hot
+def record_fault(cache, which, s, a, s2):  # type: ignore[no-untyped-def]
+    """Note which callback failed and its arguments, for the Python side to explain."""
+    cache.fault[0] = 1
+    cache.fault[1] = which
+    cache.fault[2] = s
+    cache.fault[3] = a
+    cache.fault[4] = s2
+
+
+@hot
 def shaping_value(cache, cfg, s, a, s2, cbs):  # type: ignore[no-untyped-def]
     """The participant's F(s, a, s2), cached; NaN if their function failed."""
+    if cfg[C_DIRECT_SHAPING]:
+        value = call_f3(cbs[CB_SHAPING], s, a, s2)
+        if math.isnan(value) or cache.fault[0]:
+            record_fault(cache, CB_SHAPING, s, a, s2)
+            return math.nan
+        return value
     n_states = cfg[C_STATES]
     key = (s * cfg[C_ACTIONS] + a) * n_states + s2
     i = slot(cache.shape_keys, key)
     if cache.shape_keys[i] == key:
         return cache.shape_vals[i]
     value = call_f3(cbs[CB_SHAPING], s, a, s2)
-    if math.isnan(value):
-        return value
+    if math.isnan(value) or cache.fault[0]:
+        record_fault(cache, CB_SHAPING, s, a, s2)
+        return math.nan
     cache.shape_keys[i] = key
     cache.shape_vals[i] = value
     cache.used[USED_SHAPE] += 1
@@ -171,14 +190,24 @@ def shaping_value(cache, cfg, s, a, s2, cbs):  # type: ignore[no-untyped-def]
 
 @hot
 def similar_pairs(cache, cfg, s, a, cbs):  # type: ignore[no-untyped-def]
-    """(offset, count) of the cached similar pairs of (s, a); count -1 if the call failed."""
+    """(keys, sigmas, offset, count) of the similar pairs of (s, a); count -1 on failure.
+
+    Called directly, the pairs are in the scratch buffers until the next callback.
+    """
+    if cfg[C_DIRECT_SIMILAR]:
+        n = call_i2(cbs[CB_SIMILAR], s, a)
+        if n < 0 or cache.fault[0]:
+            record_fault(cache, CB_SIMILAR, s, a, 0)
+            return cache.scratch_key, cache.scratch_sigma, 0, -1
+        return cache.scratch_key, cache.scratch_sigma, 0, n
     key = s * cfg[C_ACTIONS] + a
     i = slot(cache.sim_keys, key)
     if cache.sim_keys[i] == key:
-        return cache.sim_off[i], cache.sim_count[i]
+        return cache.pair_key, cache.pair_sigma, cache.sim_off[i], cache.sim_count[i]
     n = call_i2(cbs[CB_SIMILAR], s, a)
-    if n < 0:
-        return 0, -1
+    if n < 0 or cache.fault[0]:
+        record_fault(cache, CB_SIMILAR, s, a, 0)
+        return cache.pair_key, cache.pair_sigma, 0, -1
     off = cache.used[USED_POOL]
     for j in range(n):
         cache.pair_key[off + j] = cache.scratch_key[j]
@@ -188,7 +217,7 @@ def similar_pairs(cache, cfg, s, a, cbs):  # type: ignore[no-untyped-def]
     cache.sim_off[i] = off
     cache.sim_count[i] = n
     cache.used[USED_SIM] += 1
-    return off, n
+    return cache.pair_key, cache.pair_sigma, off, n
 
 
 @hot
@@ -288,13 +317,13 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
     elif add_to(learner, cache, cfg, s, a, alpha * delta, rows, cbs) != OK:
         return FAILED
     if cfg[C_SIMILAR]:
-        off, n = similar_pairs(cache, cfg, s, a, cbs)
+        keys, sigmas, off, n = similar_pairs(cache, cfg, s, a, cbs)
         if n < 0:
             return FAILED
         for j in range(off, off + n):
-            s3 = cache.pair_key[j] // n_actions
-            a3 = cache.pair_key[j] % n_actions
-            sigma = cache.pair_sigma[j]
+            s3 = keys[j] // n_actions
+            a3 = keys[j] % n_actions
+            sigma = sigmas[j]
             if traced:
                 status = mark_traces(learner, cache, cfg, s3, a3, sigma, rows, cbs)
             else:

@@ -10,10 +10,10 @@ from __future__ import annotations
 import mmap
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
 from app.rl.agents.config import LearnerConfig
+from app.rl.agents.jit import loop
 
 MAX_PAIRS = 1024
 """Most similar pairs one call of ``similar`` may return."""
@@ -25,6 +25,14 @@ TRACE_CAPACITY = 1 << 18
 """Most eligibility traces alive at once."""
 EMPTY = -1
 HUGE_PAGE = 2 << 20
+
+# Callbacks write their answers into these; one set per process is enough, since a
+# callback's answer is copied into the cache before the next callback. Compiled
+# participant functions bake in their addresses.
+SCRATCH_KEY = np.zeros(MAX_PAIRS, dtype=np.int64)
+SCRATCH_SIGMA = np.zeros(MAX_PAIRS, dtype=np.float64)
+FAULT = np.zeros(5, dtype=np.int64)
+"""A failed callback: flag, which callback, then its arguments s, a, s2."""
 
 # Modes of how a state maps to weights.
 RAW, ABSTRACT, TILES = 0, 1, 2
@@ -56,6 +64,7 @@ class HookCache(NamedTuple):
     used: np.ndarray  # int64 [4]: shape entries, sim entries, pool used, tile pool used
     scratch_key: np.ndarray  # int64 [MAX_PAIRS]: callbacks write their answers here
     scratch_sigma: np.ndarray  # float64 [MAX_PAIRS]
+    fault: np.ndarray  # int64 [5]: FAULT
 
 
 USED_SHAPE, USED_SIM, USED_POOL, USED_TILES = 0, 1, 2, 3
@@ -106,12 +115,13 @@ def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache
         pair_key=np.zeros(1 << 16 if similar else 1, dtype=np.int64),
         pair_sigma=np.zeros(1 << 16 if similar else 1, dtype=np.float64),
         used=np.zeros(4, dtype=np.int64),
-        scratch_key=np.zeros(MAX_PAIRS, dtype=np.int64),
-        scratch_sigma=np.zeros(MAX_PAIRS, dtype=np.float64),
+        scratch_key=SCRATCH_KEY,
+        scratch_sigma=SCRATCH_SIGMA,
+        fault=FAULT,
     )
 
 
-@nb.njit(cache=True)
+@loop
 def slot(keys: np.ndarray, key: int) -> int:
     """The slot holding ``key``, or the empty slot where it belongs (linear probing)."""
     mask = keys.size - 1
@@ -121,7 +131,7 @@ def slot(keys: np.ndarray, key: int) -> int:
     return i
 
 
-@nb.njit(cache=True)
+@loop
 def rehash(old_keys: np.ndarray, old_vals: tuple, new_keys: np.ndarray, new_vals: tuple) -> None:
     """Move every entry of one table into a larger one."""
     for j in range(old_keys.size):

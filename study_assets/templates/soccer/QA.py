@@ -1,0 +1,103 @@
+"""Soccer, abstraction (QA): describe the situation in your own terms.
+
+You write one small Python function (this file is where it goes). The platform runs a
+Q-learning agent with it, and your test shows how fast that agent learns compared with the
+plain Q-learning agent. The function below already works: as it stands it behaves exactly
+like the plain agent, so run it once, then improve it.
+
+The game
+    Simple robotic soccer on an 8 x 8 field. Your player (the learner) attacks the goal on
+    the RIGHT side; a hand-coded opponent attacks the goal on the LEFT side. Each goal sits
+    beside the two middle rows, rows 3 and 4. A game starts with you at column 1, row 4 and
+    the opponent at column 6, row 3, and the ball goes to one of you at random.
+
+    Every turn both players choose a move from the same situation, and the two moves are
+    carried out in a random order. A move off the field does nothing. A player cannot move
+    onto the other one; if the player who tries holds the ball, the ball passes to the
+    other player. You score by holding the ball in column 7 in row 3 or 4 and moving RIGHT.
+    The opponent scores the same way on the left (column 0, moving LEFT). A game with no
+    goal after 81 turns is a draw.
+
+    The opponent: with the ball it picks one of the two goal rows, moves up or down toward
+    it first, then left toward its goal. Without the ball it chases you, vertically first,
+    then horizontally. It never stays still.
+
+    Reward: +1 when you score, -1 when the opponent scores, 0 on every other turn. Your
+    score is the winning ratio: wins / (wins + losses), draws left out.
+
+The state
+    A state is a tuple of five integers:
+
+        (me_x, me_y, opp_x, opp_y, i_have_ball)
+
+    me_x, me_y     your player's column and row
+    opp_x, opp_y   the opponent's column and row
+    i_have_ball    1 if your player holds the ball, 0 if the opponent does
+
+    Columns x run 0 .. 7 from left to right; rows y run 0 .. 7 from top to bottom (row 0 is
+    the TOP row). So (1, 4, 6, 3, 1) is the start with the ball at your feet.
+
+The actions
+    0 UP (y - 1), 1 DOWN (y + 1), 2 LEFT (x - 1), 3 RIGHT (x + 1), 4 STAY.
+    Use the names UP, DOWN, LEFT, RIGHT, STAY imported below.
+
+Helpers you can use (imported below from app.rl.domains.soccer)
+    WIDTH, HEIGHT            8 and 8
+    GOAL_ROWS                (3, 4), the rows beside both goals
+    in_bounds(x, y)          True if (x, y) is a cell of the field
+    manhattan(x1, y1, x2, y2)  |x1 - x2| + |y1 - y2|
+    mirror(state)            the state flipped top to bottom (row y becomes 7 - y)
+    mirror_action(action)    the matching action in the flipped state (UP and DOWN swap)
+    shift(state, dx, dy)     both players moved together by (dx, dy), or None if either
+                             would leave the field
+    is_state(value)          True if value is a valid state tuple
+
+How your agent learns
+    Q-learning with learning rate 0.1, discount 0.9 and 5 % random moves while training.
+    Your test trains for 1,000 games; after every 50 it stops learning and plays 10,000
+    test games with its best moves to draw one point of your curve, beside the curve of
+    the plain Q-learning agent. In those test games only the learned values count: your
+    shaping and similarities help the learning, not the playing.
+
+What you write: abstract(state)
+    abstract receives a state and returns your own description of it: any hashable
+    value, such as a tuple, an int or a string. The Q-table is keyed by what you return:
+    all states that get the same answer share one set of action values, so what they
+    learn is pooled. Keep what matters for choosing a move and drop what does not.
+
+    Rules
+    - Return a hashable value (a tuple, int or str; not a list or dict).
+    - The same state must always get the same answer.
+    - Returning the state unchanged gives exactly the plain Q-learning agent.
+"""
+
+from app.rl.domains.soccer import (
+    DOWN,
+    GOAL_ROWS,
+    HEIGHT,
+    LEFT,
+    RIGHT,
+    STAY,
+    UP,
+    WIDTH,
+    in_bounds,
+    is_state,
+    manhattan,
+    mirror,
+    mirror_action,
+    shift,
+)
+
+
+# Example (a sketch, not a recommendation): keep who has the ball and where the opponent
+# is relative to you, but forget where on the field this happens.
+#
+#     def abstract(state):
+#         me_x, me_y, opp_x, opp_y, i_have_ball = state
+#         return (i_have_ball, opp_x - me_x, opp_y - me_y)
+
+
+def abstract(state):
+    """Your description of the state; the Q-table is keyed by it."""
+    me_x, me_y, opp_x, opp_y, i_have_ball = state
+    return (me_x, me_y, opp_x, opp_y, i_have_ball)
