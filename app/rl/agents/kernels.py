@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from app.rl.agents.callbacks import call_f3, call_i1, call_i2
+from app.rl.agents.callbacks import call_f3, call_i1, call_i2, prefetch_row
 from app.rl.agents.jit import hot
 from app.rl.agents.tables import (
     ABSTRACT,
@@ -320,6 +320,9 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
         keys, sigmas, off, n = similar_pairs(cache, cfg, s, a, cbs)
         if n < 0:
             return FAILED
+        if cfg[C_MODE] == RAW:  # the pairs' rows are far apart: let their loads overlap
+            for j in range(off, off + n):
+                prefetch_row(learner.q, keys[j] // n_actions)
         for j in range(off, off + n):
             s3 = keys[j] // n_actions
             a3 = keys[j] % n_actions

@@ -1,0 +1,79 @@
+"""Gymnasium registration of the domains, when Gymnasium is installed.
+
+``gymnasium.make("app.rl.gym_envs:sasslab/Soccer-v1")`` imports this module, which
+registers the environments, then makes one. Observations are the domains' state tuples
+as arrays; Pursuit takes one action per predator and observes both predators' states.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from app.rl.domains import pursuit, soccer
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError:  # the engine works without Gymnasium
+    gymnasium = None
+
+
+SOCCER_ID = "sasslab/Soccer-v1"
+PURSUIT_ID = "sasslab/Pursuit-v1"
+
+if gymnasium is not None:
+
+    class SoccerGym(gymnasium.Env):  # type: ignore[misc]
+        """soccer.SoccerEnv with Gymnasium's spaces and seeding."""
+
+        metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+
+        def __init__(self, avoid_collisions: bool = False) -> None:
+            self.game = soccer.SoccerEnv(avoid_collisions=avoid_collisions)
+            self.observation_space = spaces.MultiDiscrete([8, 8, 8, 8, 2])
+            self.action_space = spaces.Discrete(soccer.N_ACTIONS)
+
+        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+                  ) -> tuple[np.ndarray, dict[str, Any]]:
+            """Start a game; the generator is Gymnasium's np_random."""
+            super().reset(seed=seed)
+            state, info = self.game.reset(rng=self.np_random)
+            return np.array(state, dtype=np.int64), info
+
+        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+            """One joint move."""
+            state, reward, terminated, truncated, info = self.game.step(int(action))
+            return np.array(state, dtype=np.int64), reward, terminated, truncated, info
+
+    class PursuitGym(gymnasium.Env):  # type: ignore[misc]
+        """pursuit.PursuitEnv with Gymnasium's spaces and seeding (both predators)."""
+
+        metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+
+        def __init__(self) -> None:
+            self.game = pursuit.PursuitEnv()
+            self.observation_space = spaces.Box(-19, 19, shape=(2, 4), dtype=np.int64)
+            self.action_space = spaces.MultiDiscrete([pursuit.N_ACTIONS, pursuit.N_ACTIONS])
+
+        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+                  ) -> tuple[np.ndarray, dict[str, Any]]:
+            """Place the prey and predators; the generator is Gymnasium's np_random."""
+            super().reset(seed=seed)
+            states, info = self.game.reset(rng=self.np_random)
+            return np.array(states, dtype=np.int64), info
+
+        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+            """One iteration: prey, predator 1, predator 2."""
+            a1, a2 = (int(a) for a in action)
+            states, reward, terminated, truncated, info = self.game.step((a1, a2))
+            return np.array(states, dtype=np.int64), reward, terminated, truncated, info
+
+    def register() -> None:
+        """Register both environments with Gymnasium (idempotent)."""
+        for env_id, entry in ((SOCCER_ID, SoccerGym), (PURSUIT_ID, PursuitGym)):
+            if env_id not in gymnasium.registry:
+                gymnasium.register(id=env_id, entry_point=entry)
+
+    register()
