@@ -86,7 +86,8 @@ def jit_tree(fn: Callable[..., Any], filename: str, done: dict[int, Any]) -> Any
         if isinstance(value, types.FunctionType) and compilable_source(value, filename):
             namespace[global_name] = jit_tree(value, filename, done)
     clone = types.FunctionType(code, namespace, fn.__name__, fn.__defaults__, fn.__closure__)
-    jitted = nb.njit(error_model="numpy", boundscheck=True)(clone)
+    # Python semantics (division by zero raises), so a failure reaches FaultWatch.
+    jitted = nb.njit(error_model="python", boundscheck=True)(clone)
     done[id(fn)] = jitted
     return jitted
 

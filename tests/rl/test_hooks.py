@@ -512,3 +512,36 @@ def test_greedy_test_games_do_not_call_the_hooks():
     trainer = Trainer(SOCCER, AgentSpec("QRS", SOCCER_LEARNER), hooks, np.random.default_rng(0))
     results = trainer.play(20, learning=False)
     assert results.shape == (20,) and hooks.calls == 0
+
+
+# --- compiled hooks must fail where the Python function fails --------------------------
+
+RARE_FAILURES = {
+    # Integer division by zero on one state only (the start, learner holding the ball):
+    # rare among random samples, met in about half of the games' first moves.
+    "integer": """
+        def shaping(state, action, next_state):
+            d = 0 if state == (1, 4, 6, 3, 1) else 1
+            return 0.5 * (10 // d)  # RAISE
+    """,
+    # A float division by zero whose inf is hidden by min().
+    "float": """
+        def shaping(state, action, next_state):
+            d = 0.0 if state == (1, 4, 6, 3, 1) else 1.0
+            return min(1.0, 1.0 / d)  # RAISE
+    """,
+}
+
+
+@pytest.mark.parametrize("kind", sorted(RARE_FAILURES))
+def test_training_reports_a_rare_division_by_zero(kind):
+    # The Python function is the reference: it raises ZeroDivisionError on the start state,
+    # so training must stop with that error at its line, compiled hooks or not.
+    source = src(RARE_FAILURES[kind])
+    hooks = load(source, "QR")
+    with pytest.raises(HookError):
+        hooks.shaping(START, 0, START)
+    error = train(source, "QR", games=20)
+    assert (error.kind, error.function) == ("exception", "shaping")
+    assert error.line == line_of(source, "# RAISE")
+    assert "ZeroDivisionError" in error.message

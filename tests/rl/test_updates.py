@@ -31,10 +31,9 @@ def similar_source(pairs: dict) -> str:
 class Rig:
     """A soccer Trainer's arrays, to drive single updates by hand."""
 
-    def __init__(self, condition="Q", pairs=None, lam=0.0, cutoff=0.001, source=None):
-        hooks = None
-        if condition == "QS":
-            hooks = load_hooks(source or similar_source(pairs or {}), "QS", SOCCER.rules)
+    def __init__(self, condition="Q", pairs=None, lam=0.0, cutoff=0.001, hooks=None):
+        if condition == "QS" and hooks is None:
+            hooks = load_hooks(similar_source(pairs or {}), "QS", SOCCER.rules)
         learner = SOCCER_LEARNER.with_(lam=lam, trace_cutoff=cutoff)
         self.trainer = Trainer(SOCCER, AgentSpec(condition, learner, SoccerOptions()), hooks,
                                np.random.default_rng(0))
@@ -318,8 +317,11 @@ def similar(state, action):
 """
 
 
+RULE_HOOKS = load_hooks(SIMILAR_BY_RULE, "QS", SOCCER.rules)  # loaded once: compiled once
+
+
 def rule_rig(lam: float, cutoff: float) -> Rig:
-    return Rig("QS", lam=lam, cutoff=cutoff, source=SIMILAR_BY_RULE)
+    return Rig("QS", lam=lam, cutoff=cutoff, hooks=RULE_HOOKS)
 
 
 @settings(max_examples=30, deadline=None)
