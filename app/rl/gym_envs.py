@@ -17,7 +17,7 @@ try:
     import gymnasium
     from gymnasium import spaces
 except ImportError:  # the engine works without Gymnasium
-    gymnasium = None
+    gymnasium = None  # type: ignore[assignment]
 
 
 SOCCER_ID = "sasslab/Soccer-v1"
@@ -25,7 +25,7 @@ PURSUIT_ID = "sasslab/Pursuit-v1"
 
 if gymnasium is not None:
 
-    class SoccerGym(gymnasium.Env):  # type: ignore[misc]
+    class SoccerGym(gymnasium.Env):
         """soccer.SoccerEnv with Gymnasium's spaces and seeding."""
 
         metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
@@ -47,7 +47,7 @@ if gymnasium is not None:
             state, reward, terminated, truncated, info = self.game.step(int(action))
             return np.array(state, dtype=np.int64), reward, terminated, truncated, info
 
-    class PursuitGym(gymnasium.Env):  # type: ignore[misc]
+    class PursuitGym(gymnasium.Env):
         """pursuit.PursuitEnv with Gymnasium's spaces and seeding (both predators)."""
 
         metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
@@ -72,8 +72,9 @@ if gymnasium is not None:
 
     def register() -> None:
         """Register both environments with Gymnasium (idempotent)."""
-        for env_id, entry in ((SOCCER_ID, SoccerGym), (PURSUIT_ID, PursuitGym)):
-            if env_id not in gymnasium.registry:
-                gymnasium.register(id=env_id, entry_point=entry)
+        if SOCCER_ID not in gymnasium.registry:
+            gymnasium.register(id=SOCCER_ID, entry_point=f"{__name__}:SoccerGym")
+        if PURSUIT_ID not in gymnasium.registry:
+            gymnasium.register(id=PURSUIT_ID, entry_point=f"{__name__}:PursuitGym")
 
     register()

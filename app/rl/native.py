@@ -273,10 +273,7 @@ def pursuit_valid(state: Any) -> bool:
     """pursuit.is_state for a tuple of four ints, compiled."""
     if len(state) != 4:
         return False
-    for v in state:
-        if not -20 < v < 20:
-            return False
-    return True
+    return -20 < state[0] < 20 and -20 < state[1] < 20 and -20 < state[2] < 20 and -20 < state[3] < 20
 
 
 NATIVE_CODECS = {

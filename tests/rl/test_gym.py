@@ -37,6 +37,6 @@ def test_pursuit_observation_holds_both_predators():
     obs, _ = env.reset(seed=3)
     assert obs.shape == (2, 4)
     assert all(pursuit.is_state(tuple(int(v) for v in row)) for row in obs)
-    obs, reward, terminated, truncated, info = env.step(np.array([4, 4]))
+    obs, reward, _, _, info = env.step(np.array([4, 4]))
     assert reward in (0.0, 1.0)
     assert info["captured_by"] in (0, 1, 2)
