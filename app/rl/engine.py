@@ -199,6 +199,8 @@ class Trainer:
         self.opts = domain.options_array(spec.options)
         self.ep = np.zeros(domain.episode_size, dtype=np.int64)
         self.stats = np.zeros(1, dtype=np.int64)
+        self.scratch_vals = np.zeros(domain.n_actions, dtype=np.float64)
+        self.scratch_rows = np.zeros(MAX_TILES, dtype=np.int64)
 
     @property
     def env_steps(self) -> int:
@@ -235,7 +237,7 @@ class Trainer:
     def _kernel(self, n_games: int, learning: bool, results: np.ndarray) -> tuple[int, int]:
         """One call of the domain's compiled loop."""
         args = (self.cache, self.cfg, self.par, self.opts, self.bridge.addresses, self.rng,
-                results, self.stats)
+                results, self.stats, self.scratch_vals, self.scratch_rows)
         status, ended = self.domain.play(n_games, learning, self.ep, *self.learners, *args)
         return int(status), int(ended)
 

@@ -35,12 +35,16 @@ def cache_dir() -> Path:
 
 nb.config.CACHE_DIR = str(cache_dir())
 
-hot = nb.njit(cache=True, _nrt=False)
-"""For helpers that allocate nothing: without reference counting, a call costs nothing.
+hot = nb.njit(cache=True, _nrt=False, inline="always")
+"""For helpers that allocate nothing: no reference counting, inlined where called.
 
 Passing arrays (or tuples of them) to a reference-counted function costs an atomic
 increment and decrement per array per call, which dominated the step time.
 """
+
+top = nb.njit(cache=True, _nrt=False)
+"""For the top-level loops: the helpers are inlined into them, so none of their calls
+copies the tables' array structs; the loops allocate nothing either."""
 
 loop = nb.njit(cache=True)
 """For functions that allocate (the top-level loops, their scratch buffers)."""

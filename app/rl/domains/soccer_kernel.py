@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from app.rl.agents.jit import hot, loop
+from app.rl.agents.jit import hot, top
 from app.rl.agents.kernels import (
     C_TIES,
     FAILED,
@@ -159,11 +159,12 @@ def start_game(ep, learner, cache, cfg, eps, rng, vals, rows, cbs):  # type: ign
     return OK
 
 
-@loop
-def play(n_games, learning, ep, learner, cache, cfg, par, opts, cbs, rng, results, stats):  # type: ignore[no-untyped-def]
-    """Play until ``n_games`` end (learning or greedy); (status, games ended)."""
-    vals = np.empty(N_ACT)
-    rows = np.empty(MAX_TILES, dtype=np.int64)
+@top
+def play(n_games, learning, ep, learner, cache, cfg, par, opts, cbs, rng, results, stats, vals, rows):  # type: ignore[no-untyped-def]
+    """Play until ``n_games`` end (learning or greedy); (status, games ended).
+
+    ``vals`` and ``rows`` are scratch buffers, given so that the loop allocates nothing.
+    """
     eps = par[P_EPSILON] if learning else 0.0
     done = 0
     while done < n_games:
