@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,21 @@ def agent_spec(domain: DomainSpec, condition: str, tile_coding: bool) -> AgentSp
     return AgentSpec(condition, learner, domain.default_options(), tile_coding=tile_coding)
 
 
+def with_overrides(spec: AgentSpec, lam: float | None, options: tuple[str, ...]) -> AgentSpec:
+    """The spec with ``--lam`` and ``--option`` applied; unknown names are usage errors."""
+    learner = spec.learner if lam is None else spec.learner.with_(lam=lam, trace_cutoff=1e-9)
+    changes: dict[str, bool] = {}
+    known = {f.name for f in fields(spec.options)}
+    for item in options:
+        name, _, value = item.partition("=")
+        if name not in known or value.lower() not in ("true", "false"):
+            raise click.UsageError(f"--option {item!r}: expected NAME=true|false with NAME one "
+                                   f"of {sorted(known)}")
+        changes[name] = value.lower() == "true"
+    study_options: Any = spec.options
+    return replace(spec, learner=learner, options=replace(study_options, **changes))
+
+
 def read_hooks(domain: DomainSpec, condition: str, agent: Path | None, tiles: bool) -> Hooks | None:
     """The participant's file loaded and checked, or None for the baseline."""
     if condition == "Q":
@@ -56,15 +72,19 @@ def read_hooks(domain: DomainSpec, condition: str, agent: Path | None, tiles: bo
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--repetitions", type=int, help="Override the procedure's repetitions.")
 @click.option("--tile-coding", is_flag=True, help="QA with tiles(state) (Pursuit).")
+@click.option("--lam", type=float, help="Watkins Q(lambda) with this lambda (0: one-step).")
+@click.option("--option", "options", multiple=True, metavar="NAME=true|false",
+              help="A study option, e.g. bootstrap_after_goal=true (repeatable).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the result as JSON here ('-' for stdout).")
 def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: int,
-          repetitions: int | None, tile_coding: bool, json_path: Path | None) -> None:
+          repetitions: int | None, tile_coding: bool, lam: float | None,
+          options: tuple[str, ...], json_path: Path | None) -> None:
     """Train and test an agent by a domain's procedure, with a progress bar and a summary."""
     spec_domain = get_domain(domain)
     condition = condition.upper()
     procedure = get_procedure(spec_domain, protocol)
-    spec = agent_spec(spec_domain, condition, tile_coding)
+    spec = with_overrides(agent_spec(spec_domain, condition, tile_coding), lam, options)
     count = repetitions or procedure.repetitions
     try:
         hooks = read_hooks(spec_domain, condition, agent, tile_coding)

@@ -15,6 +15,7 @@ from typing import Any
 
 from app.rl.agents.config import AgentSpec
 from app.rl.domains.registry import DomainSpec, get_domain
+from app.rl.engine import native_hooks
 from app.rl.hooks import Hooks, load_hooks
 from app.rl.protocols import Procedure, RunResult, get_procedure, run_procedure
 from benchmarks import reference
@@ -65,11 +66,22 @@ Log = Callable[..., None]
 
 
 def timed_run(domain: DomainSpec, condition: str, source: str | None,
-              procedure: Procedure, seed: int = 0) -> RunResult:
-    """One repetition of a procedure with an inline participant file."""
+              procedure: Procedure, seed: int = 0, precompile: bool = False) -> RunResult:
+    """One repetition of a procedure with an inline participant file.
+
+    The participant's functions are compiled inside the timed run (a participant waits
+    for that too) unless ``precompile`` asks to measure the steps alone.
+    """
     hooks: Hooks | None = load_hooks(source, condition, domain.rules) if source else None
+    if hooks and precompile:
+        native_hooks(hooks, domain)
     spec = AgentSpec(condition, domain.learner, domain.default_options())
     return run_procedure(domain, spec, hooks, procedure, seed)
+
+
+def cost_ratio(slow: RunResult, fast: RunResult) -> float:
+    """Seconds per environment step of one run over another's."""
+    return (slow.seconds / slow.env_steps) / (fast.seconds / fast.env_steps)
 
 
 def rate(result: RunResult) -> float:
@@ -85,16 +97,20 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
         procedure = Procedure("test", 200, 50, 1000)
     q = timed_run(domain, "Q", None, procedure)
     qs = timed_run(domain, "QS", SOCCER_SIMILAR, procedure)
+    training = Procedure("cost", procedure.train_games, procedure.batch_games, 0)
+    qs_cost = cost_ratio(timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
+                         timed_run(domain, "Q", None, training))
     budget = 3.0 if quick else 10.0
     ref = reference.soccer_test(seed=0, train_games=procedure.train_games,
                                 batch=procedure.batch_games, test_games=procedure.test_games,
                                 max_seconds=budget)
     ref_rate = ref["env_steps"] / ref["seconds"]
     figures = {"q_seconds": q.seconds, "q_steps_per_s": rate(q), "qs_seconds": qs.seconds,
-               "qs_hook_calls": qs.hook_calls, "reference_steps_per_s": ref_rate,
+               "qs_training_cost_per_step_vs_q": qs_cost, "reference_steps_per_s": ref_rate,
                "speedup_vs_reference": rate(q) / ref_rate}
     log(f"soccer test: Q {q.seconds:.2f} s ({rate(q) / 1e6:.1f} M steps/s), QS (~10 pairs) "
-        f"{qs.seconds:.2f} s; pure Python {ref_rate / 1e6:.2f} M steps/s: "
+        f"{qs.seconds:.2f} s with its compilation, training cost per step x{qs_cost:.2f} "
+        f"of Q; pure Python {ref_rate / 1e6:.2f} M steps/s: "
         f"x{figures['speedup_vs_reference']:.0f}")
     return figures
 
@@ -109,11 +125,11 @@ def pursuit_figures(quick: bool, log: Log) -> dict[str, Any]:
     qr = timed_run(domain, "QR", PURSUIT_SHAPING, procedure)
     short = Procedure("cost", 500 if quick else 3000, 100, 0)
     q_short = timed_run(domain, "Q", None, short)
-    qs_short = timed_run(domain, "QS", PURSUIT_SIMILAR, short)
+    qs_short = timed_run(domain, "QS", PURSUIT_SIMILAR, short, precompile=True)
     ref = reference.pursuit_test(seed=0, games=procedure.train_games,
                                  max_seconds=3.0 if quick else 10.0)
     ref_rate = ref["env_steps"] / ref["seconds"]
-    qs_cost = (qs_short.seconds / qs_short.env_steps) / (q_short.seconds / q_short.env_steps)
+    qs_cost = cost_ratio(qs_short, q_short)
     figures = {"q_seconds": q.seconds, "q_env_steps": q.env_steps, "q_steps_per_s": rate(q),
                "qr_seconds": qr.seconds, "qr_env_steps": qr.env_steps,
                "qr_hook_calls": qr.hook_calls, "qs_cost_per_step_vs_q": qs_cost,

@@ -10,6 +10,8 @@ from app.rl.agents.config import AgentSpec
 from app.rl.agents.tables import grown, new_cache
 from app.rl.domains.registry import DOMAINS
 from app.rl.engine import Trainer
+from app.rl.hooks import load_hooks
+from app.rl.native import compile_hooks
 
 
 def warm_all() -> float:
@@ -23,4 +25,23 @@ def warm_all() -> float:
     cache = new_cache(8, 0, True, True)
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
+    warm_native()
     return time.perf_counter() - started
+
+
+def warm_native() -> None:
+    """Compile the cached parts of the participant-function compiler (codecs, pair store)."""
+    for domain in DOMAINS.values():
+        source = WARM_SOURCE.format(state=", ".join(["0"] * (5 if domain.name == "soccer" else 4)))
+        hooks = load_hooks(source, "QRS", domain.rules)
+        compile_hooks(hooks, domain)
+
+
+WARM_SOURCE = """
+def shaping(state, action, next_state):
+    return 0.0
+
+
+def similar(state, action):
+    return [(state, action, 0.5), (({state}), 0, 0.25)]
+"""

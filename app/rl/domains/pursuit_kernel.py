@@ -27,7 +27,7 @@ from app.rl.agents.kernels import (
     td_update,
     values,
 )
-from app.rl.agents.tables import MAX_TILES, RAW
+from app.rl.agents.tables import RAW
 from app.rl.domains.pursuit import MAX_ITERATIONS, PREY_RANDOM, SIZE, SPAN
 
 IN_GAME, PREY_X, PREY_Y, P1_X, P1_Y, P2_X, P2_Y, ITERATION, ACTION_1, ACTION_2 = range(10)

@@ -26,7 +26,6 @@ from app.rl.agents.kernels import (
     td_update,
     values,
 )
-from app.rl.agents.tables import MAX_TILES
 from app.rl.domains.soccer import GOAL_ROWS, HEIGHT, MAX_MOVES, WIDTH
 
 IN_GAME, ME_X, ME_Y, OPP_X, OPP_Y, BALL, MOVES, ACTION = range(8)

@@ -1,0 +1,49 @@
+"""The sasslab command: train writes the documented JSON, and a participant error exits non-zero."""
+
+import json
+
+from click.testing import CliRunner
+
+from app.cli import main
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_train_writes_the_documented_json(tmp_path):
+    out = tmp_path / "run.json"
+    result = run("train", "soccer-v1", "Q", "--seed", "3", "--json", str(out))
+    assert result.exit_code == 0
+    data = json.loads(out.read_text())
+    for key in ("domain", "condition", "protocol", "seed", "batches", "average", "asymptotic",
+                "lower_is_better", "env_steps", "q_updates", "seconds", "error"):
+        assert key in data
+    assert data["domain"] == "soccer-v1" and data["seed"] == 3 and data["error"] is None
+    assert [b["games"] for b in data["batches"]] == list(range(50, 1001, 50))
+    assert all(0.0 <= b["score"] <= 1.0 for b in data["batches"])
+    assert data["asymptotic"] == data["batches"][-1]["score"]
+    assert data["env_steps"] > 200_000
+
+
+def test_a_broken_participant_file_exits_non_zero_with_its_line(tmp_path):
+    agent = tmp_path / "agent.py"
+    agent.write_text("def shaping(state, action, next_state):\n    return 1 / 0\n")
+    out = tmp_path / "run.json"
+    result = run("train", "pursuit", "QR", "--agent", str(agent), "--json", str(out))
+    assert result.exit_code == 1
+    error = json.loads(out.read_text())["error"]
+    assert error["kind"] == "exception" and error["line"] == 2
+    assert "ZeroDivisionError" in error["message"]
+
+
+def test_a_condition_with_a_hook_needs_an_agent_file():
+    result = CliRunner().invoke(main, ["train", "soccer", "QS"])
+    assert result.exit_code != 0
+    assert "needs --agent" in result.output
+
+
+def test_unknown_option_names_are_refused():
+    result = CliRunner().invoke(main, ["train", "soccer", "Q", "--option", "nonsense=true"])
+    assert result.exit_code != 0
+    assert "bootstrap_after_goal" in result.output
