@@ -76,7 +76,7 @@ def timed_run(domain: DomainSpec, condition: str, source: str | None,
     if hooks and precompile:
         native_hooks(hooks, domain)
     spec = AgentSpec(condition, domain.learner, domain.default_options())
-    return run_procedure(domain, spec, hooks, procedure, seed)
+    return run_procedure(domain, spec, hooks, procedure, seed, repetitions=1)
 
 
 def cost_ratio(slow: RunResult, fast: RunResult) -> float:
