@@ -97,7 +97,7 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
         procedure = Procedure("test", 200, 50, 1000)
     q = timed_run(domain, "Q", None, procedure)
     qs = timed_run(domain, "QS", SOCCER_SIMILAR, procedure)
-    training = Procedure("cost", procedure.train_games, procedure.batch_games, 0)
+    training = Procedure("cost", 2000 if not quick else 200, procedure.batch_games, 0)
     qs_cost = cost_ratio(timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
                          timed_run(domain, "Q", None, training))
     budget = 3.0 if quick else 10.0
@@ -126,6 +126,10 @@ def pursuit_figures(quick: bool, log: Log) -> dict[str, Any]:
     short = Procedure("cost", 500 if quick else 3000, 100, 0)
     q_short = timed_run(domain, "Q", None, short)
     qs_short = timed_run(domain, "QS", PURSUIT_SIMILAR, short, precompile=True)
+    study = Procedure("study", 10_000, 100, 0)  # the study's timing: 10,000 training games
+    q_study = timed_run(domain, "Q", None, study)
+    qs_study = timed_run(domain, "QS", PURSUIT_SIMILAR, study)
+    qs_test = timed_run(domain, "QS", PURSUIT_SIMILAR, procedure)
     ref = reference.pursuit_test(seed=0, games=procedure.train_games,
                                  max_seconds=3.0 if quick else 10.0)
     ref_rate = ref["env_steps"] / ref["seconds"]
@@ -133,12 +137,16 @@ def pursuit_figures(quick: bool, log: Log) -> dict[str, Any]:
     figures = {"q_seconds": q.seconds, "q_env_steps": q.env_steps, "q_steps_per_s": rate(q),
                "qr_seconds": qr.seconds, "qr_env_steps": qr.env_steps,
                "qr_hook_calls": qr.hook_calls, "qs_cost_per_step_vs_q": qs_cost,
+               "q_10000_games_seconds": q_study.seconds,
+               "qs_10000_games_seconds": qs_study.seconds, "qs_test_seconds": qs_test.seconds,
                "qs_pairs_per_step": qs_short.q_updates / max(qs_short.env_steps, 1) / 2,
                "reference_steps_per_s": ref_rate, "speedup_vs_reference": rate(q) / ref_rate}
     log(f"pursuit test: Q {q.seconds:.1f} s for {q.env_steps / 1e6:.1f} M iterations "
         f"({rate(q) / 1e6:.2f} M/s); QR toward prey {qr.seconds:.2f} s "
         f"({qr.env_steps / 1e6:.2f} M iterations, {qr.hook_calls:,} hook calls); "
-        f"QS/Q cost per step x{qs_cost:.2f}; pure Python {ref_rate / 1e3:.0f} k/s: "
+        f"QS/Q cost per step x{qs_cost:.2f}; 10,000 games Q {q_study.seconds:.2f} s, QS "
+        f"{qs_study.seconds:.2f} s; QS participant test {qs_test.seconds:.2f} s; "
+        f"pure Python {ref_rate / 1e3:.0f} k/s: "
         f"x{figures['speedup_vs_reference']:.0f}")
     return figures
 

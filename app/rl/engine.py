@@ -161,6 +161,12 @@ def native_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
     return native
 
 
+SMALL_PAIR_SPACE = 1 << 20
+"""Below this many (state, action) pairs the similar pairs are cached even when compiled:
+the whole cache stays in the CPU's caches (Soccer: 40,960 pairs), so a lookup is cheaper
+than the call; above it (Pursuit: 11.6 M) a lookup misses and the call is cheaper."""
+
+
 class Trainer:
     """One agent (one learner per predator) learning and playing on the compiled path."""
 
@@ -180,10 +186,12 @@ class Trainer:
         uses_similar = "S" in spec.condition[1:]
         native = native_hooks(hooks, domain) if hooks and compiled_hooks else None
         compiled = native.addresses if native else {}
-        # Compiled hooks are called every time instead of cached (in RAW mode for similar,
-        # where no other callback can clobber the scratch buffers before the answer is used).
+        # Compiled hooks are called every time instead of cached (similar only in RAW mode,
+        # where no other callback can clobber the scratch buffers before the answer is used,
+        # and only in large spaces).
         direct_shaping = "shaping" in compiled
-        direct_similar = "similar" in compiled and mode == RAW
+        direct_similar = ("similar" in compiled and mode == RAW
+                          and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE)
         self.cache = new_cache(domain.n_states, mode, uses_shaping and not direct_shaping,
                                uses_similar and not direct_similar)
         rows = TILE_CAPACITY if mode == TILES else domain.n_states
