@@ -85,6 +85,10 @@ def jit_tree(fn: Callable[..., Any], filename: str, done: dict[int, Any]) -> Any
         value = namespace.get(global_name)
         if isinstance(value, types.FunctionType) and compilable_source(value, filename):
             namespace[global_name] = jit_tree(value, filename, done)
+        elif isinstance(value, list):
+            # numba takes globals as constants and cannot freeze a list; a tuple reads the
+            # same (a function that mutated a global would fail the check against Python).
+            namespace[global_name] = tuple(value)
     clone = types.FunctionType(code, namespace, fn.__name__, fn.__defaults__, fn.__closure__)
     # Python semantics (division by zero raises), so a failure reaches FaultWatch.
     jitted = nb.njit(error_model="python", boundscheck=True)(clone)
