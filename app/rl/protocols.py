@@ -21,23 +21,7 @@ from app.rl.agents.config import AgentSpec
 from app.rl.domains.registry import DomainSpec
 from app.rl.engine import Trainer
 from app.rl.hooks import Hooks
-
-
-@dataclass(frozen=True)
-class Procedure:
-    """A test or evaluation procedure."""
-
-    name: str
-    train_games: int
-    batch_games: int
-    test_games: int
-    repetitions: int = 1
-    description: str = ""
-
-    @property
-    def points(self) -> int:
-        """Points on the curve."""
-        return self.train_games // self.batch_games
+from app.rl.procedure import Procedure
 
 
 @dataclass(frozen=True)
@@ -198,6 +182,4 @@ def get_procedure(domain: DomainSpec, name: str) -> Procedure:
     """A domain's procedure by name (test, evaluate, evaluate-exp3)."""
     if name not in domain.procedures:
         raise KeyError(f"{domain.id} has no procedure {name!r}; known: {sorted(domain.procedures)}")
-    data = domain.procedures[name]
-    return Procedure(name, data.train_games, data.batch_games, data.test_games,
-                     data.repetitions, data.description)
+    return domain.procedures[name]

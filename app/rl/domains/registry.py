@@ -17,17 +17,7 @@ from app.rl.agents.config import (
 )
 from app.rl.domains import pursuit, pursuit_kernel, soccer, soccer_kernel
 from app.rl.hooks import DomainRules
-
-
-@dataclass(frozen=True)
-class ProcedureSpec:
-    """Plain data of a procedure (see protocols.Procedure)."""
-
-    train_games: int
-    batch_games: int
-    test_games: int
-    repetitions: int
-    description: str
+from app.rl.procedure import Procedure
 
 
 @dataclass(frozen=True)
@@ -51,7 +41,7 @@ class DomainSpec:
     episode_size: int
     score: Callable[[np.ndarray], float]
     options_array: Callable[[Any], np.ndarray]
-    procedures: dict[str, ProcedureSpec] = field(default_factory=dict)
+    procedures: dict[str, Procedure] = field(default_factory=dict)
 
     @property
     def rules(self) -> DomainRules:
@@ -77,8 +67,15 @@ def mean_steps(results: np.ndarray) -> float:
 
 def soccer_options(options: SoccerOptions) -> np.ndarray:
     """The compiled loop's option flags."""
-    return np.array([options.builtin_shaping, options.opponent_avoids_collisions,
-                     options.random_goal_potential, options.bootstrap_after_goal], dtype=np.int64)
+    return np.array(
+        [
+            options.builtin_shaping,
+            options.opponent_avoids_collisions,
+            options.random_goal_potential,
+            options.bootstrap_after_goal,
+        ],
+        dtype=np.int64,
+    )
 
 
 def pursuit_options(options: PursuitOptions) -> np.ndarray:
@@ -105,12 +102,25 @@ SOCCER = DomainSpec(
     score=winning_ratio,
     options_array=soccer_options,
     procedures={
-        "test": ProcedureSpec(1000, 50, 10_000, 1, "Participant test: 1,000 training games, "
-                              "10,000 greedy test games after every 50"),
-        "evaluate": ProcedureSpec(1000, 50, 10_000, 50, "Experiment 1 evaluation: the test "
-                                  "procedure, 50 repetitions"),
-        "evaluate-exp3": ProcedureSpec(2000, 50, 10_000, 350, "Experiment 3 evaluation: 2,000 "
-                                       "games, tests every 50, 350 repetitions"),
+        "test": Procedure(
+            "test",
+            1000,
+            50,
+            10_000,
+            1,
+            "Participant test: 1,000 training games, 10,000 greedy test games after every 50",
+        ),
+        "evaluate": Procedure(
+            "evaluate", 1000, 50, 10_000, 50, "Experiment 1 evaluation: the test procedure, 50 repetitions"
+        ),
+        "evaluate-exp3": Procedure(
+            "evaluate-exp3",
+            2000,
+            50,
+            10_000,
+            350,
+            "Experiment 3 evaluation: 2,000 games, tests every 50, 350 repetitions",
+        ),
     },
 )
 
@@ -123,8 +133,7 @@ PURSUIT = DomainSpec(
     encode=pursuit.encode,
     decode=pursuit.decode,
     is_state=pursuit.is_state,
-    state_doc="(x_self - x_other, y_self - y_other, x_self - x_prey, y_self - y_prey), "
-              "each in -19..19",
+    state_doc="(x_self - x_other, y_self - y_other, x_self - x_prey, y_self - y_prey), each in -19..19",
     lower_is_better=True,
     score_name="steps to capture",
     learner=PURSUIT_LEARNER,
@@ -134,13 +143,30 @@ PURSUIT = DomainSpec(
     score=mean_steps,
     options_array=pursuit_options,
     procedures={
-        "test": ProcedureSpec(100_000, 100, 0, 1, "Participant test: 100,000 training games, "
-                              "the mean steps of each 100-game batch"),
-        "evaluate": ProcedureSpec(200_000, 10_000, 10_000, 50, "Evaluation: 200,000 training "
-                                  "games, 10,000 greedy test games every 10,000, 50 repetitions"),
-        "evaluate-exp3": ProcedureSpec(10_000, 100, 10_000, 50, "Experiment 3 evaluation: "
-                                       "10,000 games, 10,000 test games every 100, 50 "
-                                       "repetitions"),
+        "test": Procedure(
+            "test",
+            100_000,
+            100,
+            0,
+            1,
+            "Participant test: 100,000 training games, the mean steps of each 100-game batch",
+        ),
+        "evaluate": Procedure(
+            "evaluate",
+            200_000,
+            10_000,
+            10_000,
+            50,
+            "Evaluation: 200,000 training games, 10,000 greedy test games every 10,000, 50 repetitions",
+        ),
+        "evaluate-exp3": Procedure(
+            "evaluate-exp3",
+            10_000,
+            100,
+            10_000,
+            50,
+            "Experiment 3 evaluation: 10,000 games, 10,000 test games every 100, 50 repetitions",
+        ),
     },
 )
 
