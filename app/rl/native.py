@@ -16,8 +16,11 @@ the participant what went wrong, at their line.
 
 from __future__ import annotations
 
+import ast
+import inspect
 import math
 import sys
+import textwrap
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -66,11 +69,50 @@ def compile_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
 
 def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec) -> Any:
     """The numba cfunc for hook ``name`` (compiles the participant's code)."""
-    jitted = jit_tree(hooks.function(name), hooks.filename, {})
+    function = hooks.function(name)
+    if name == "similar" and isinstance(function, types.FunctionType):
+        function = with_typed_empty_lists(function, EMPTY_PAIRS[domain.id])
+    jitted = jit_tree(function, hooks.filename, {})
     decode, encode, valid = NATIVE_CODECS[domain.id]
     if name == "shaping":
         return shaping_wrapper(jitted, decode)
     return similar_wrapper(jitted, decode, encode, valid, domain.n_actions)
+
+
+EMPTY_LIST_FACTORY = "__sasslab_empty_pairs__"
+
+
+class EmptyListsToPairs(ast.NodeTransformer):
+    """Rewrites each ``[]`` as a call that makes an empty list of pairs."""
+
+    def visit_List(self, node: ast.List) -> ast.AST:
+        """``[]`` becomes ``__sasslab_empty_pairs__()``; other lists stay."""
+        self.generic_visit(node)
+        if node.elts or not isinstance(node.ctx, ast.Load):
+            return node
+        call = ast.Call(func=ast.Name(EMPTY_LIST_FACTORY, ast.Load()), args=[], keywords=[])
+        return ast.copy_location(call, node)
+
+
+def with_typed_empty_lists(fn: types.FunctionType, factory: Any) -> types.FunctionType:
+    """``fn`` recompiled from its source with every ``[]`` typed as a list of pairs.
+
+    numba cannot type a bare ``[]`` (``return []`` in a branch, say); an empty list of
+    (state, action, sigma) tuples is what ``similar`` means by it. The lines stay the same.
+    """
+    if fn.__closure__:
+        return fn
+    try:
+        source = textwrap.dedent(inspect.getsource(fn))
+    except (OSError, TypeError):
+        return fn
+    tree = ast.fix_missing_locations(EmptyListsToPairs().visit(ast.parse(source)))
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    namespace = dict(fn.__globals__)
+    namespace[EMPTY_LIST_FACTORY] = factory
+    exec(compile(tree, fn.__code__.co_filename, "exec"), namespace)
+    rewritten: types.FunctionType = namespace[fn.__name__]
+    return rewritten
 
 
 def jit_tree(fn: Callable[..., Any], filename: str, done: dict[int, Any]) -> Any:
@@ -280,6 +322,23 @@ def pursuit_valid(state: Any) -> bool:
     return -20 < state[0] < 20 and -20 < state[1] < 20 and -20 < state[2] < 20 and -20 < state[3] < 20
 
 
+@loop
+def empty_soccer_pairs() -> Any:
+    """An empty list of soccer (state, action, sigma) pairs, typed."""
+    pairs = [((0, 0, 0, 0, 0), 0, 0.0)]
+    pairs.clear()
+    return pairs
+
+
+@loop
+def empty_pursuit_pairs() -> Any:
+    """An empty list of pursuit (state, action, sigma) pairs, typed."""
+    pairs = [((0, 0, 0, 0), 0, 0.0)]
+    pairs.clear()
+    return pairs
+
+
+EMPTY_PAIRS = {"soccer-v1": empty_soccer_pairs, "pursuit-v1": empty_pursuit_pairs}
 NATIVE_CODECS = {
     "soccer-v1": (soccer_decode, soccer_encode, soccer_valid),
     "pursuit-v1": (pursuit_decode, pursuit_encode, pursuit_valid),
