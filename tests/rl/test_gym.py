@@ -1,13 +1,12 @@
 """The domains through Gymnasium: registered, seeded, checked by Gymnasium's own checker."""
 
+import gymnasium
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
-gymnasium = pytest.importorskip("gymnasium")
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from app.rl import gym_envs  # noqa: E402
-from app.rl.domains import pursuit, soccer  # noqa: E402
+from app.rl import gym_envs
+from app.rl.domains import pursuit, soccer
 
 
 @pytest.mark.parametrize("env_id", [gym_envs.SOCCER_ID, gym_envs.PURSUIT_ID])
