@@ -218,6 +218,8 @@ class Hooks:
     def shaping(self, state: tuple[int, ...], action: int, next_state: tuple[int, ...]) -> float:
         """The shaping reward; a finite real number."""
         value = self._call("shaping", state, action, next_state)
+        if type(value) is float and math.isfinite(value):  # the common case, checked fast
+            return value
         if isinstance(value, bool) or not _is_real(value):
             raise self._bad("return_type", "shaping",
                             f"shaping must return a number, got {type(value).__name__}", value)
@@ -267,7 +269,7 @@ def _iterate(hooks: Hooks, value: Iterable[Any]) -> list[Any]:
 
 def _is_real(value: object) -> bool:
     """Whether ``value`` is a real number (Python or numpy)."""
-    return isinstance(value, int | float | np.integer | np.floating)
+    return type(value) is float or isinstance(value, int | float | np.integer | np.floating)
 
 
 def _is_int(value: object) -> bool:

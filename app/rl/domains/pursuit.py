@@ -79,12 +79,10 @@ def encode(state: State) -> int:
 
 
 def decode(index: int) -> State:
-    """The state tuple of an index."""
-    index, d = divmod(index, SPAN)
-    index, c = divmod(index, SPAN)
-    a, b = divmod(index, SPAN)
+    """The state tuple of an index (plain arithmetic: it runs once per hook call)."""
     off = SIZE - 1
-    return (a - off, b - off, c - off, d - off)
+    return (index // SPAN**3 - off, index // SPAN**2 % SPAN - off, index // SPAN % SPAN - off,
+            index % SPAN - off)
 
 
 def rotate(state: State, quarter_turns: int = 1) -> State:
