@@ -23,7 +23,6 @@ from app.rl.agents.tables import (
     TILE_CAPACITY,
     TILES,
     HookCache,
-    Learner,
     grown,
     new_cache,
     new_learner,
@@ -44,7 +43,7 @@ class Bridge:
     def __init__(self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache,
                  native: NativeHooks | None = None) -> None:
         self.hooks = hooks
-        self.native = native
+        self.native = native  # holds the compiled callbacks while their addresses are in use
         self.domain = domain
         self.scratch_key = cache.scratch_key
         self.scratch_sigma = cache.scratch_sigma
@@ -248,7 +247,3 @@ class Trainer:
                 results, self.stats, self.scratch_vals, self.scratch_rows)
         status, ended = self.domain.play(n_games, learning, self.ep, *self.learners, *args)
         return int(status), int(ended)
-
-    def learner(self, index: int = 0) -> Learner:
-        """A learner's tables (for tests and replays)."""
-        return self.learners[index]
