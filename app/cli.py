@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -13,14 +12,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from app.rl.agents.config import (
-    CONDITIONS,
-    PURSUIT_TILES_LEARNER,
-    AgentSpec,
-)
+from app.rl.agents.config import CONDITIONS
 from app.rl.domains.registry import DomainSpec, get_domain
-from app.rl.hooks import HookError, Hooks, load_hooks
-from app.rl.protocols import Batch, RunResult, get_procedure, run_procedure
+from app.rl.protocols import get_procedure
+from app.rl.runs import RunRequest, stream
 
 ASSETS = Path(__file__).resolve().parent.parent / "study_assets"
 console = Console(stderr=True)
@@ -31,35 +26,15 @@ def main() -> None:
     """sasslab: human knowledge in tabular reinforcement learning, studied."""
 
 
-def agent_spec(domain: DomainSpec, condition: str, tile_coding: bool) -> AgentSpec:
-    """The learner and options a condition runs with in a domain."""
-    learner = PURSUIT_TILES_LEARNER if tile_coding else domain.learner
-    return AgentSpec(condition, learner, domain.default_options(), tile_coding=tile_coding)
-
-
-def with_overrides(spec: AgentSpec, lam: float | None, options: tuple[str, ...]) -> AgentSpec:
-    """The spec with ``--lam`` and ``--option`` applied; unknown names are usage errors."""
-    learner = spec.learner if lam is None else spec.learner.with_(lam=lam, trace_cutoff=1e-9)
-    changes: dict[str, bool] = {}
-    known = {f.name for f in fields(spec.options)}
+def parse_options(options: tuple[str, ...]) -> dict[str, bool]:
+    """``NAME=true|false`` pairs as a dict (the request checks the names)."""
+    parsed: dict[str, bool] = {}
     for item in options:
         name, _, value = item.partition("=")
-        if name not in known or value.lower() not in ("true", "false"):
-            raise click.UsageError(f"--option {item!r}: expected NAME=true|false with NAME one "
-                                   f"of {sorted(known)}")
-        changes[name] = value.lower() == "true"
-    study_options: Any = spec.options
-    return replace(spec, learner=learner, options=replace(study_options, **changes))
-
-
-def read_hooks(domain: DomainSpec, condition: str, agent: Path | None, tiles: bool) -> Hooks | None:
-    """The participant's file loaded and checked, or None for the baseline."""
-    if condition == "Q":
-        return None
-    if agent is None:
-        raise click.UsageError(f"condition {condition} needs --agent FILE")
-    return load_hooks(agent.read_text(), condition, domain.rules, tile_coding=tiles,
-                      filename=str(agent))
+        if value.lower() not in ("true", "false"):
+            raise click.UsageError(f"--option {item!r}: expected NAME=true|false")
+        parsed[name] = value.lower() == "true"
+    return parsed
 
 
 @main.command()
@@ -81,60 +56,55 @@ def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: 
           repetitions: int | None, tile_coding: bool, lam: float | None,
           options: tuple[str, ...], json_path: Path | None) -> None:
     """Train and test an agent by a domain's procedure, with a progress bar and a summary."""
-    spec_domain = get_domain(domain)
-    condition = condition.upper()
-    procedure = get_procedure(spec_domain, protocol)
-    spec = with_overrides(agent_spec(spec_domain, condition, tile_coding), lam, options)
-    count = repetitions or procedure.repetitions
+    request = RunRequest(domain, condition.upper(), agent.read_text() if agent else None,
+                         protocol, seed, repetitions, tile_coding, lam, parse_options(options))
     try:
-        hooks = read_hooks(spec_domain, condition, agent, tile_coding)
-        result = run_with_progress(spec_domain, spec, hooks, procedure, seed, count)
-    except HookError as error:
-        write_json(json_path, error_payload(spec_domain, condition, protocol, seed, error))
-        console.print(f"[red]Error in your code[/red]: {error}")
+        request.check()
+    except ValueError as error:
+        raise click.UsageError(str(error)) from None
+    result = run_with_progress(request, str(agent) if agent else "agent.py")
+    result.pop("type")
+    write_json(json_path, result)
+    if result["error"]:
+        failure = result["error"]
+        where = f" (line {failure['line']})" if failure["line"] else ""
+        console.print(f"[red]Error in your code[/red]: {failure['message']}{where}")
         sys.exit(1)
-    print_summary(spec_domain, result)
-    write_json(json_path, result.as_dict())
+    print_summary(get_domain(domain), result)
 
 
-def run_with_progress(domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None,
-                      procedure: Any, seed: int, repetitions: int) -> RunResult:
-    """Run the procedure with a bar that advances batch by batch."""
+def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
+    """Run the request with a bar that advances batch by batch; the result record."""
+    domain = get_domain(request.domain)
+    procedure = get_procedure(domain, request.protocol)
+    total = procedure.points * (request.repetitions or procedure.repetitions)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("{task.fields[score]}"), TimeElapsedColumn())
     with Progress(*columns, console=console) as progress:
-        task = progress.add_task(f"{domain.id} {spec.condition}", total=procedure.points * repetitions,
-                                 score="")
+        task = progress.add_task(f"{domain.id} {request.condition}", total=total, score="")
+        for record in stream(request, filename):
+            if record["type"] == "result":
+                return record
+            progress.update(task, advance=1,
+                            score=f"{domain.score_name} {record['score']:.3f}")
+    raise RuntimeError("the run ended without a result")
 
-        def advance(batch: Batch) -> None:
-            progress.update(task, advance=1, score=f"{domain.score_name} {batch.score:.3f}")
 
-        return run_procedure(domain, spec, hooks, procedure, seed, repetitions, advance)
-
-
-def print_summary(domain: DomainSpec, result: RunResult) -> None:
+def print_summary(domain: DomainSpec, result: dict[str, Any]) -> None:
     """The curve and the scores as a table."""
-    table = Table(title=f"{result.domain} {result.condition} ({result.protocol}, seed {result.seed})")
+    table = Table(title=f"{result['domain']} {result['condition']} ({result['protocol']}, "
+                        f"seed {result['seed']})")
     table.add_column("games", justify="right")
     table.add_column(domain.score_name, justify="right")
     table.add_column("± s.e.", justify="right")
-    for games, score, err in zip(result.games, result.mean_curve, result.stderr_curve, strict=True):
-        table.add_row(str(games), f"{score:.4f}", f"{err:.4f}")
+    for batch in result["batches"]:
+        table.add_row(str(batch["games"]), f"{batch['score']:.4f}", f"{batch['stderr']:.4f}")
     console.print(table)
     better = "lower is better" if domain.lower_is_better else "higher is better"
-    console.print(f"average {result.average:.4f}  asymptotic {result.asymptotic:.4f}  ({better})")
-    console.print(f"{result.env_steps:,} environment steps, {result.q_updates:,} weight updates, "
-                  f"{result.hook_calls:,} hook calls, {result.seconds:.2f} s")
-
-
-def error_payload(domain: DomainSpec, condition: str, protocol: str, seed: int,
-                  error: HookError) -> dict[str, Any]:
-    """The ``--json`` object of a run that ended in the participant's error."""
-    return {"domain": domain.id, "condition": condition, "protocol": protocol, "seed": seed,
-            "batches": [], "average": None, "asymptotic": None,
-            "lower_is_better": domain.lower_is_better, "env_steps": 0, "q_updates": 0,
-            "seconds": 0.0, "error": {"kind": error.kind, "message": error.message,
-                                      "line": error.line, "function": error.function}}
+    console.print(f"average {result['average']:.4f}  asymptotic {result['asymptotic']:.4f}  "
+                  f"({better})")
+    console.print(f"{result['env_steps']:,} environment steps, {result['q_updates']:,} weight "
+                  f"updates, {result['hook_calls']:,} hook calls, {result['seconds']:.2f} s")
 
 
 def write_json(path: Path | None, payload: dict[str, Any]) -> None:
@@ -158,14 +128,14 @@ def baselines(seed: int, repetitions: int, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for name in ("soccer", "pursuit"):
         domain = get_domain(name)
-        procedure = get_procedure(domain, "test")
-        spec = agent_spec(domain, "Q", False)
-        result = run_with_progress(domain, spec, None, procedure, seed, repetitions)
-        payload = result.as_dict()
-        payload.pop("curves")
+        request = RunRequest(domain.id, "Q", seed=seed, repetitions=repetitions)
+        payload = run_with_progress(request, "agent.py")
+        for key in ("type", "curves"):
+            payload.pop(key)
         target = out / f"{domain.id}-test.json"
         target.write_text(json.dumps(payload, indent=2) + "\n")
-        console.print(f"{target}: average {result.average:.4f}, asymptotic {result.asymptotic:.4f}")
+        console.print(f"{target}: average {payload['average']:.4f}, "
+                      f"asymptotic {payload['asymptotic']:.4f}")
 
 
 @main.command()

@@ -40,7 +40,7 @@ def test_a_broken_participant_file_exits_non_zero_with_its_line(tmp_path):
 def test_a_condition_with_a_hook_needs_an_agent_file():
     result = CliRunner().invoke(main, ["train", "soccer", "QS"])
     assert result.exit_code != 0
-    assert "needs --agent" in result.output
+    assert "needs the participant's source" in result.output
 
 
 def test_unknown_option_names_are_refused():

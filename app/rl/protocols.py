@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -133,6 +133,36 @@ def repetition_rngs(seed: int, repetitions: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(repetitions)]
 
 
+def iter_run(
+    domain: DomainSpec,
+    spec: AgentSpec,
+    hooks: Hooks | None,
+    procedure: Procedure,
+    seed: int = 0,
+    repetitions: int | None = None,
+    compiled_hooks: bool = True,
+) -> Generator[Batch, None, RunResult]:
+    """Every repetition, yielding each point as it comes; returns the whole run."""
+    count = repetitions or procedure.repetitions
+    result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
+                       agent=spec.as_dict())
+    result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
+    started = time.perf_counter()
+    for index, rng in enumerate(repetition_rngs(seed, count)):
+        trainers: list[Trainer] = []
+        curve = []
+        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers,
+                                     compiled_hooks):
+            curve.append(batch.score)
+            yield batch
+        result.curves.append(curve)
+        result.env_steps += trainers[0].env_steps
+        result.q_updates += trainers[0].q_updates
+    result.hook_calls = hooks.calls if hooks else 0
+    result.seconds = time.perf_counter() - started
+    return result
+
+
 def run_procedure(
     domain: DomainSpec,
     spec: AgentSpec,
@@ -147,26 +177,15 @@ def run_procedure(
 
     ``compiled_hooks=False`` keeps the participant's functions in Python (same results).
     """
-    count = repetitions or procedure.repetitions
-    result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
-                       agent=spec.as_dict())
-    result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
-    started = time.perf_counter()
-    for index, rng in enumerate(repetition_rngs(seed, count)):
-        trainers: list[Trainer] = []
-        curve = []
-        batches = iter_repetition(domain, spec, hooks, procedure, rng, index, trainers,
-                                  compiled_hooks)
-        for batch in batches:
-            curve.append(batch.score)
-            if on_batch:
-                on_batch(batch)
-        result.curves.append(curve)
-        result.env_steps += trainers[0].env_steps
-        result.q_updates += trainers[0].q_updates
-    result.hook_calls = hooks.calls if hooks else 0
-    result.seconds = time.perf_counter() - started
-    return result
+    runner = iter_run(domain, spec, hooks, procedure, seed, repetitions, compiled_hooks)
+    while True:
+        try:
+            batch = next(runner)
+        except StopIteration as done:
+            result: RunResult = done.value
+            return result
+        if on_batch:
+            on_batch(batch)
 
 
 def beneficial(candidate: RunResult, baseline: RunResult) -> bool:

@@ -1,0 +1,136 @@
+"""A run as plain data in and plain data out: what the command line and a sandbox child use.
+
+``RunRequest.from_dict`` checks a JSON-like request and says exactly what is wrong;
+``stream`` yields one ``{"type": "batch", ...}`` per point as it is measured, then one
+``{"type": "result", ...}`` with the whole run, or with ``error`` set when the
+participant's code failed (never a platform traceback).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
+
+from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec
+from app.rl.domains.registry import DomainSpec, get_domain
+from app.rl.hooks import HookError, Hooks, load_hooks
+from app.rl.protocols import Batch, get_procedure, iter_run
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """Everything needed to run (and re-run exactly) one agent by one procedure."""
+
+    domain: str
+    condition: str
+    source: str | None = None
+    """The participant's file; None for the baseline Q agent."""
+    protocol: str = "test"
+    seed: int = 0
+    repetitions: int | None = None
+    tile_coding: bool = False
+    lam: float | None = None
+    options: dict[str, bool] = field(default_factory=dict)
+    compiled_hooks: bool = True
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RunRequest:
+        """A request from plain data; ValueError naming the first problem."""
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ValueError(f"unknown fields {unknown}; known: {sorted(known)}")
+        for name in ("domain", "condition"):
+            if not isinstance(data.get(name), str):
+                raise ValueError(f"{name} must be a string")
+        request = cls(**data)
+        request.check()
+        return request
+
+    def check(self) -> None:
+        """Raise ValueError unless every field makes sense."""
+        domain = get_domain_or_error(self.domain)
+        if self.condition.upper() not in CONDITIONS:
+            raise ValueError(f"condition must be one of {list(CONDITIONS)}, not {self.condition!r}")
+        if self.condition.upper() != "Q" and not isinstance(self.source, str):
+            raise ValueError(f"condition {self.condition} needs the participant's source")
+        if self.protocol not in domain.procedures:
+            raise ValueError(f"protocol must be one of {sorted(domain.procedures)}")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError("seed must be a non-negative integer")
+        if self.repetitions is not None and (not isinstance(self.repetitions, int)
+                                             or self.repetitions < 1):
+            raise ValueError("repetitions must be a positive integer")
+        if self.lam is not None and not (isinstance(self.lam, int | float) and 0 <= self.lam < 1):
+            raise ValueError("lam must be a number in [0, 1)")
+        option_names = {f.name for f in fields(domain.options_type)}
+        for name, value in self.options.items():
+            if name not in option_names or not isinstance(value, bool):
+                raise ValueError(f"option {name!r}: expected one of {sorted(option_names)} "
+                                 "with a true/false value")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The request as plain data (stored with every run)."""
+        return asdict(self)
+
+
+def get_domain_or_error(name: str) -> DomainSpec:
+    """The domain, or ValueError with the known names."""
+    try:
+        return get_domain(name)
+    except KeyError as error:
+        raise ValueError(error.args[0]) from None
+
+
+def agent_spec(request: RunRequest, domain: DomainSpec) -> AgentSpec:
+    """The learner and options the request asks for."""
+    learner = PURSUIT_TILES_LEARNER if request.tile_coding else domain.learner
+    if request.lam is not None:
+        learner = learner.with_(lam=float(request.lam), trace_cutoff=1e-9)
+    study_options: Any = domain.default_options()
+    return AgentSpec(request.condition.upper(), learner, replace(study_options, **request.options),
+                     tile_coding=request.tile_coding)
+
+
+def load(request: RunRequest, domain: DomainSpec, filename: str = "agent.py") -> Hooks | None:
+    """The participant's functions, checked (HookError on a mistake)."""
+    if request.source is None or request.condition.upper() == "Q":
+        return None
+    return load_hooks(request.source, request.condition.upper(), domain.rules,
+                      tile_coding=request.tile_coding, filename=filename)
+
+
+def error_result(request: RunRequest, domain: DomainSpec, error: HookError) -> dict[str, Any]:
+    """The result of a run that ended in the participant's error."""
+    return {"type": "result", "domain": domain.id, "condition": request.condition.upper(),
+            "protocol": request.protocol, "seed": request.seed, "batches": [],
+            "average": None, "asymptotic": None, "lower_is_better": domain.lower_is_better,
+            "env_steps": 0, "q_updates": 0, "hook_calls": 0, "seconds": 0.0,
+            "error": {"kind": error.kind, "message": error.message, "line": error.line,
+                      "function": error.function}}
+
+
+def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str, Any]]:
+    """Batch records as they are measured, then the result record."""
+    domain = get_domain(request.domain)
+    try:
+        hooks = load(request, domain, filename)
+        runner = iter_run(domain, agent_spec(request, domain), hooks,
+                          get_procedure(domain, request.protocol), request.seed,
+                          request.repetitions, request.compiled_hooks)
+        while True:
+            try:
+                batch = next(runner)
+            except StopIteration as done:
+                yield {"type": "result", **done.value.as_dict()}
+                return
+            yield batch_record(batch)
+    except HookError as error:
+        yield error_result(request, domain, error)
+
+
+def batch_record(batch: Batch) -> dict[str, Any]:
+    """One batch as plain data."""
+    return {"type": "batch", "repetition": batch.repetition, "games": batch.games,
+            "score": batch.score}
