@@ -29,7 +29,7 @@ from app.rl.agents.tables import (
 )
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import HookError, Hooks, as_hook_error
-from app.rl.native import FaultWatch, NativeHooks, compile_hooks
+from app.rl.native import FaultWatch, NativeHooks, compile_hooks, python_pairs
 
 ABSTRACT_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
 TILES_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
@@ -123,18 +123,8 @@ class Bridge:
         return self._hooks().shaping(decode(s), a, decode(s2))
 
     def similar(self, s: int, a: int) -> int:
-        """Write the similar pairs of (s, a) into the scratch buffers; their count.
-
-        The pair itself is the platform's (sigma 1) and is dropped; repeats keep their
-        largest sigma; sigma 0 pairs change nothing and are dropped.
-        """
-        pairs = self._hooks().similar(self.domain.decode(s), a)
-        n_actions = self.domain.n_actions
-        best: dict[int, float] = {}
-        for state, action, sigma in pairs:
-            key = self.domain.encode(state) * n_actions + action
-            if sigma > 0.0 and key != s * n_actions + a and sigma > best.get(key, 0.0):
-                best[key] = sigma
+        """Write the similar pairs of (s, a) into the scratch buffers; their count."""
+        best = python_pairs(self._hooks(), self.domain, s, a)
         if len(best) > MAX_PAIRS:
             raise HookError("limit", f"similar returned {len(best)} pairs; at most {MAX_PAIRS}",
                             "similar", self._hooks()._def_line("similar"))

@@ -259,6 +259,25 @@ class Hooks:
         return tuple(int(v) for v in state), int(action), float(sigma)
 
 
+def pair_keys(
+    pairs: list[tuple[tuple[int, ...], int, float]],
+    encode: Callable[[tuple[int, ...]], int],
+    n_actions: int,
+    own: int,
+) -> dict[int, float]:
+    """Checked pairs as {state * n_actions + action: sigma}, in first-seen order.
+
+    The pair itself (``own``) is the platform's (sigma 1) and is dropped; repeats keep
+    their largest sigma; sigma 0 changes nothing and is dropped.
+    """
+    keys: dict[int, float] = {}
+    for state, action, sigma in pairs:
+        key = encode(state) * n_actions + action
+        if sigma > 0.0 and key != own and sigma > keys.get(key, 0.0):
+            keys[key] = sigma
+    return keys
+
+
 def _iterate(hooks: Hooks, value: Iterable[Any]) -> list[Any]:
     """Materialise the participant's iterable, reporting failures inside a generator."""
     try:

@@ -34,7 +34,7 @@ from app.rl.agents.jit import loop
 from app.rl.agents.tables import FAULT, MAX_PAIRS, SCRATCH_KEY, SCRATCH_SIGMA
 from app.rl.domains import pursuit, soccer
 from app.rl.domains.registry import DomainSpec
-from app.rl.hooks import HookError, Hooks
+from app.rl.hooks import Hooks, pair_keys
 
 NATIVE_HOOKS = ("shaping", "similar")
 SAMPLE = 64
@@ -244,14 +244,9 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
 
 
 def python_pairs(hooks: Hooks, domain: DomainSpec, s: int, a: int) -> dict[int, float]:
-    """What the Python bridge would store for similar(s, a)."""
-    pairs: dict[int, float] = {}
-    own = s * domain.n_actions + a
-    for state, action, sigma in hooks.similar(domain.decode(s), a):
-        key = domain.encode(state) * domain.n_actions + action
-        if sigma > 0.0 and key != own:
-            pairs[key] = max(pairs.get(key, 0.0), sigma)
-    return pairs
+    """What the Python path stores for similar(s, a)."""
+    pairs = hooks.similar(domain.decode(s), a)
+    return pair_keys(pairs, domain.encode, domain.n_actions, s * domain.n_actions + a)
 
 
 class FaultWatch:
@@ -345,19 +340,3 @@ NATIVE_CODECS = {
 }
 # Helpers whose Python form numba cannot compile (isinstance on arbitrary objects).
 TWINS: dict[int, Any] = {id(soccer.is_state): soccer_valid, id(pursuit.is_state): pursuit_valid}
-
-
-def reproduce(hooks: Hooks, domain: DomainSpec, kind: int, s: int, a: int, s2: int) -> HookError:
-    """The participant-facing error of a compiled hook that failed, from the Python one."""
-    decode = domain.decode
-    try:
-        if kind == 2:
-            hooks.shaping(decode(s), a, decode(s2))
-        else:
-            hooks.similar(decode(s), a)
-            python_pairs(hooks, domain, s, a)
-    except HookError as error:
-        return error
-    name = "shaping" if kind == 2 else "similar"
-    return HookError("internal", f"internal error: the compiled {name} failed where the "
-                     "Python one did not; the researcher has been notified", name)

@@ -26,6 +26,7 @@ from app.rl.agents.tables import (
     USED_SHAPE,
     USED_SIM,
     USED_TILES,
+    short_of_room,
     slot,
 )
 
@@ -363,12 +364,6 @@ def clear_traces(learner):  # type: ignore[no-untyped-def]
 
 @hot
 def cache_full(cache, learners):  # type: ignore[no-untyped-def]
-    """Whether a table could overflow in the next iteration (mirrors tables.grow_flags)."""
-    used = cache.used
-    if cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size:
-        return True
-    if cache.sim_keys.size > 2 and 2 * (used[USED_SIM] + 2 * learners) > cache.sim_keys.size:
-        return True
-    if cache.pair_key.size > 1 and used[USED_POOL] + 2 * learners * 1024 > cache.pair_key.size:
-        return True
-    return cache.tile_pool.size > 1 and used[USED_TILES] + 4 * learners * 257 > cache.tile_pool.size
+    """Whether a table could overflow in the next iteration."""
+    shaping, similar, pairs, tiles = short_of_room(cache, learners)
+    return shaping or similar or pairs or tiles

@@ -2,7 +2,7 @@
 
 Everything is a plain numpy array so the compiled loops take them as arguments and cache
 to disk. Sparse tables are open-addressing hash tables (key -1 means empty); they grow
-between iterations, when the loop returns ``GROW`` (see ``needs_growth``).
+between iterations, when the loop returns ``GROW`` (see ``short_of_room``).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from app.rl.agents.config import LearnerConfig
-from app.rl.agents.jit import loop
+from app.rl.agents.jit import hot, loop
 
 MAX_PAIRS = 1024
 """Most similar pairs one call of ``similar`` may return."""
@@ -143,29 +143,34 @@ def rehash(old_keys: np.ndarray, old_vals: tuple, new_keys: np.ndarray, new_vals
                 new_vals[k][i] = old_vals[k][j]
 
 
-def needs_growth(cache: HookCache, learners: int) -> bool:
-    """Whether one more iteration of ``learners`` could overflow a table (mirrors the kernel)."""
-    return bool(grow_flags(cache, learners).any())
-
-
-def grow_flags(cache: HookCache, learners: int) -> np.ndarray:
-    """Which of the shape table, sim table, pair pool and tile pool must grow."""
+@hot
+def short_of_room(cache, learners):  # type: ignore[no-untyped-def]
+    """Which of the shaping table, similar table, pair pool and tile pool one more
+    iteration of ``learners`` could overflow (hash tables stay at most half full)."""
     used = cache.used
-    return np.array(
-        [
-            cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size,
-            cache.sim_keys.size > 2 and 2 * (used[USED_SIM] + 2 * learners) > cache.sim_keys.size,
-            cache.pair_key.size > 1
-            and used[USED_POOL] + 2 * learners * MAX_PAIRS > cache.pair_key.size,
-            cache.tile_pool.size > 1
-            and used[USED_TILES] + 4 * learners * (MAX_TILES + 1) > cache.tile_pool.size,
-        ]
+    return (
+        cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size,
+        cache.sim_keys.size > 2 and 2 * (used[USED_SIM] + 2 * learners) > cache.sim_keys.size,
+        cache.pair_key.size > 1 and used[USED_POOL] + pool_reserve(learners) > cache.pair_key.size,
+        cache.tile_pool.size > 1 and used[USED_TILES] + tile_reserve(learners) > cache.tile_pool.size,
     )
+
+
+@hot
+def pool_reserve(learners):  # type: ignore[no-untyped-def]
+    """Pair-pool entries one iteration may add."""
+    return 2 * learners * MAX_PAIRS
+
+
+@hot
+def tile_reserve(learners):  # type: ignore[no-untyped-def]
+    """Tile-pool entries one iteration may add (a count and the tiles, per state looked up)."""
+    return 4 * learners * (MAX_TILES + 1)
 
 
 def grown(cache: HookCache, learners: int) -> HookCache:
     """A copy of the cache with each table that is short of room doubled (or more)."""
-    flags = grow_flags(cache, learners)
+    flags = short_of_room(cache, learners)
     parts = cache._asdict()
     if flags[0]:
         parts.update(_grow_hash(cache.shape_keys, (cache.shape_vals,), ("shape_vals",)))
@@ -176,11 +181,11 @@ def grown(cache: HookCache, learners: int) -> HookCache:
         parts.update(grown_sim)
         parts["sim_keys"] = parts.pop("keys")
     if flags[2]:
-        need = int(cache.used[USED_POOL]) + 2 * learners * MAX_PAIRS
+        need = int(cache.used[USED_POOL]) + pool_reserve(learners)
         parts["pair_key"] = _grow_pool(cache.pair_key, need)
         parts["pair_sigma"] = _grow_pool(cache.pair_sigma, need)
     if flags[3]:
-        need = int(cache.used[USED_TILES]) + 4 * learners * (MAX_TILES + 1)
+        need = int(cache.used[USED_TILES]) + tile_reserve(learners)
         parts["tile_pool"] = _grow_pool(cache.tile_pool, need)
     return HookCache(**parts)
 
