@@ -43,7 +43,8 @@ class HookError(Exception):
     """A mistake in the participant's code, told in their terms."""
 
     kind: str
-    """syntax, missing, signature, exception, return_type, value, state, action, limit."""
+    """syntax, missing, signature, exception, return_type, value, state, action, limit
+    (returned too much), memory_limit, forbidden (an operation the sandbox refuses)."""
     message: str
     function: str | None = None
     line: int | None = None
@@ -166,10 +167,8 @@ class Hooks:
             raise
         except RecursionError as error:
             raise self._from_exception(name, error, "exception") from None
-        except MemoryError as error:
-            raise self._from_exception(name, error, "limit") from None
         except Exception as error:
-            raise self._from_exception(name, error, "exception") from None
+            raise self._from_exception(name, error, error_kind(error)) from None
 
     def _from_exception(self, name: str, error: BaseException, kind: str) -> HookError:
         """A HookError at the participant's deepest frame, with their frames only."""
@@ -296,6 +295,18 @@ def _is_int(value: object) -> bool:
     return isinstance(value, int | np.integer)
 
 
+def error_kind(error: BaseException) -> str:
+    """The kind of HookError an exception in the participant's code is.
+
+    An exception class may name its own kind (``hook_error_kind``): the sandbox's refusals
+    are "forbidden" whatever the participant's code does with them.
+    """
+    if isinstance(error, MemoryError):
+        return "memory_limit"
+    kind = getattr(type(error), "hook_error_kind", "exception")
+    return kind if isinstance(kind, str) else "exception"
+
+
 def participant_frames(tb: TracebackType | None, filename: str) -> list[traceback.FrameSummary]:
     """The traceback's frames that are in the participant's file."""
     return [frame for frame in traceback.extract_tb(tb) if frame.filename == filename]
@@ -318,7 +329,7 @@ def load_hooks(
     except Exception as error:
         frames = participant_frames(error.__traceback__, filename)
         line = frames[-1].lineno if frames else None
-        raise HookError("exception", f"{type(error).__name__} while loading the file: {error}",
+        raise HookError(error_kind(error), f"{type(error).__name__} while loading the file: {error}",
                         None, line, short_repr(error)) from None
     for name in required_functions(condition, tile_coding):
         if not callable(namespace.get(name)):

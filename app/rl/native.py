@@ -60,7 +60,8 @@ def compile_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
             wrapper = build_wrapper(name, hooks, domain)
             check_against_python(name, wrapper, hooks, domain)
         except Exception as error:
-            native.reasons[name] = f"{type(error).__name__}: {str(error).splitlines()[0][:200]}"
+            first_line = next(iter(str(error).splitlines()), "")
+            native.reasons[name] = f"{type(error).__name__}: {first_line[:200]}"
             continue
         native.addresses[name] = wrapper.address
         native.keep.append(wrapper)

@@ -141,14 +141,19 @@ def iter_run(
     seed: int = 0,
     repetitions: int | None = None,
     compiled_hooks: bool = True,
+    first: int = 0,
 ) -> Generator[Batch, None, RunResult]:
-    """Every repetition, yielding each point as it comes; returns the whole run."""
+    """Every repetition, yielding each point as it comes; returns the whole run.
+
+    ``first`` skips that many repetitions: repetition k of a seed is the same whether it
+    runs alone (``first=k, repetitions=1``, as evaluations fan out) or among all of them.
+    """
     count = repetitions or procedure.repetitions
     result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
                        agent=spec.as_dict())
     result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
     started = time.perf_counter()
-    for index, rng in enumerate(repetition_rngs(seed, count)):
+    for index, rng in enumerate(repetition_rngs(seed, first + count)[first:], start=first):
         trainers: list[Trainer] = []
         curve = []
         for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers,

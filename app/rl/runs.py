@@ -33,6 +33,8 @@ class RunRequest:
     lam: float | None = None
     options: dict[str, bool] = field(default_factory=dict)
     compiled_hooks: bool = True
+    first_repetition: int = 0
+    """Start at this repetition of the seed (one repetition of an evaluation runs alone)."""
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunRequest:
@@ -62,6 +64,8 @@ class RunRequest:
         if self.repetitions is not None and (not isinstance(self.repetitions, int)
                                              or self.repetitions < 1):
             raise ValueError("repetitions must be a positive integer")
+        if not isinstance(self.first_repetition, int) or self.first_repetition < 0:
+            raise ValueError("first_repetition must be a non-negative integer")
         if self.lam is not None and not (isinstance(self.lam, int | float) and 0 <= self.lam < 1):
             raise ValueError("lam must be a number in [0, 1)")
         option_names = {f.name for f in fields(domain.options_type)}
@@ -118,7 +122,7 @@ def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str
         hooks = load(request, domain, filename)
         runner = iter_run(domain, agent_spec(request, domain), hooks,
                           get_procedure(domain, request.protocol), request.seed,
-                          request.repetitions, request.compiled_hooks)
+                          request.repetitions, request.compiled_hooks, request.first_repetition)
         while True:
             try:
                 batch = next(runner)

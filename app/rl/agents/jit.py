@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 import numba as nb
+from numba.core import caching
 
 ENGINE = Path(__file__).resolve().parent.parent
 
@@ -34,6 +35,19 @@ def cache_dir() -> Path:
 
 
 nb.config.CACHE_DIR = str(cache_dir())
+
+
+class ReadOnlyCacheLocator(caching.UserProvidedCacheLocator):
+    """The cache folder as it is: numba's own locators refuse a folder they cannot write."""
+
+    def ensure_cache_path(self) -> None:
+        if not os.path.isdir(self.get_cache_path()):
+            raise OSError(f"no compile cache at {self.get_cache_path()}")
+
+
+if os.environ.get("SASSLAB_NUMBA_CACHE_READONLY") == "1":
+    # A sandboxed run reads the cache the worker filled; it never compiles engine code.
+    caching.CacheImpl._locator_classes.insert(0, ReadOnlyCacheLocator)
 
 hot = nb.njit(cache=True, _nrt=False, inline="always")
 """For helpers that allocate nothing: no reference counting, inlined where called.

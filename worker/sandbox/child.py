@@ -1,0 +1,128 @@
+"""The sandbox child: reads one job from stdin, runs it, writes JSON lines to the result fd.
+
+It runs inside the jail as ``python -I -S -B -c BOOT``: trusted until it loads the
+participant's file, so it first sets its own resource limits and signal handlers, then
+installs the guard, then runs the request. It imports only the standard library and the
+engine (``app.rl``): the jail holds nothing else.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import sys
+import time
+import traceback
+from types import FrameType
+from typing import Any, BinaryIO
+
+from worker.sandbox import guard
+from worker.sandbox.limits import Limits
+from worker.sandbox.protocol import encode
+
+PARTICIPANT_FILE = "agent.py"
+MAX_JOB_BYTES = 1 << 20
+MB = 1 << 20
+
+
+class Channel:
+    """The result channel: one JSON line per record, written at once."""
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self.stream = stream
+
+    def send(self, record: dict[str, Any]) -> None:
+        self.stream.write(encode(record))
+        self.stream.flush()
+
+
+def apply_limits(limits: Limits) -> None:
+    """Set the child's resource limits; from here on nothing can raise them."""
+    cpu = int(limits.total_cpu_seconds) + 1
+    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 2))
+    resource.setrlimit(resource.RLIMIT_AS, (limits.memory_mb * MB,) * 2)
+    resource.setrlimit(resource.RLIMIT_NPROC, (limits.processes,) * 2)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limits.file_size_mb * MB,) * 2)
+    resource.setrlimit(resource.RLIMIT_NOFILE, (limits.open_files,) * 2)
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+def participant_line(frame: FrameType | None) -> tuple[int | None, str | None]:
+    """The line and function of the participant's innermost frame, if any is running."""
+    while frame is not None:
+        if frame.f_code.co_filename == PARTICIPANT_FILE:
+            return frame.f_lineno, frame.f_code.co_name
+        frame = frame.f_back
+    return None, None
+
+
+LIMIT_MESSAGES = {
+    signal.SIGXCPU: ("time_limit", "the run used more than its {cpu:g} s of CPU time"),
+    signal.SIGALRM: ("time_limit", "the run took longer than its {wall:g} s"),
+    signal.SIGXFSZ: ("output_limit", "your code wrote a file larger than {file_mb} MB"),
+}
+
+
+def install_limit_handlers(channel: Channel, limits: Limits) -> None:
+    """At a time or file-size limit, report it (with the participant's line) and stop."""
+    values = {"cpu": limits.total_cpu_seconds, "wall": limits.total_wall_seconds,
+              "file_mb": limits.file_size_mb}
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        kind, message = LIMIT_MESSAGES[signal.Signals(signum)]
+        line, function = participant_line(frame)
+        channel.send({"type": "limit", "kind": kind, "message": message.format(**values),
+                      "line": line, "function": function})
+        os._exit(3)
+
+    for signum in LIMIT_MESSAGES:
+        signal.signal(signum, stop)
+    signal.setitimer(signal.ITIMER_REAL, limits.total_wall_seconds)
+
+
+def read_roots() -> list[str]:
+    """What the participant's imports may read: the installed Python and the engine."""
+    engine = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return sorted({sys.prefix, sys.base_prefix, os.path.join(engine, "app")})
+
+
+def run(job: dict[str, Any], channel: Channel) -> None:
+    """Run the job's request, sending each record as it comes."""
+    from app.rl.runs import RunRequest, stream  # after the limits: the engine is big
+
+    request = RunRequest.from_dict(job["request"])
+    watch = guard.install(PARTICIPANT_FILE, read_roots(), os.getcwd())
+    for record in stream(request, filename=PARTICIPANT_FILE):
+        if record["type"] == "batch":
+            record["t"] = time.time()
+        elif watch.refusals:
+            record = forbidden_result(record, watch.refusals[0])
+        channel.send(record)
+
+
+def forbidden_result(record: dict[str, Any], refusal: tuple[str, int | None, str | None]) -> dict[str, Any]:
+    """A refused operation fails the run even when the participant's code caught it."""
+    what, line, function = refusal
+    error = {"kind": "forbidden", "message": f"the sandbox does not allow {what}",
+             "line": line, "function": function}
+    return {**record, "error": error}
+
+
+def main() -> None:
+    """The child's entry point (see the module docstring)."""
+    job = json.loads(sys.stdin.buffer.read(MAX_JOB_BYTES))
+    limits = Limits.from_dict(job["limits"])
+    apply_limits(limits)
+    channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0))
+    install_limit_handlers(channel, limits)
+    try:
+        run(job, channel)
+    except MemoryError:
+        channel.send({"type": "limit", "kind": "memory_limit", "line": None, "function": None,
+                      "message": f"the run needed more than its {limits.memory_mb} MB of memory"})
+    except BaseException:
+        channel.send({"type": "fault", "detail": traceback.format_exc(limit=-20)})
+    sys.stdout.flush()
+    os._exit(0)

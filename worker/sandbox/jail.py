@@ -1,0 +1,144 @@
+"""The jail a sandbox child runs in: bubblewrap's command line, or the weaker development mode.
+
+Inside bubblewrap the child has new user, PID, network, IPC, UTS and cgroup namespaces (no
+network but its own loopback, no other process in sight), no capabilities, an empty
+environment, a read-only view of just the system libraries, the Python installation, the
+engine's code and its compile cache, and a private size-capped /tmp as its only writable
+place. The platform's database, configuration, secrets and other runs are not in it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+from worker.sandbox.limits import Limits
+
+PROJECT = Path(__file__).resolve().parents[2]
+CODE = ("app/__init__.py", "app/rl", "worker/__init__.py", "worker/sandbox")
+"""The project's files the child needs, bound at the same paths (numba's cache keys on them)."""
+SYSTEM = ("/usr", "/bin", "/lib", "/lib64", "/sbin")
+THREADS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+BOOT = "import sys; sys.path[:0] = sys.argv[1:]; from worker.sandbox.child import main; main()"
+UNSANDBOXED_SETTING = "SASSLAB_DEV_ALLOW_UNSANDBOXED"
+DEGRADED = f"none: no bubblewrap, allowed by {UNSANDBOXED_SETTING} (development only)"
+
+
+class SandboxUnavailable(RuntimeError):
+    """bubblewrap is missing or cannot make namespaces here, and weaker runs are not allowed."""
+
+
+@dataclass(frozen=True)
+class Jail:
+    """How children are started: ``bwrap`` (the path) or None for the development mode."""
+
+    bwrap: str | None
+
+    @property
+    def description(self) -> str:
+        """What each run records about how it ran."""
+        return f"bubblewrap {bubblewrap_version(self.bwrap)}" if self.bwrap else DEGRADED
+
+    def command(self, limits: Limits, temp_dir: str) -> list[str]:
+        """The child's command line; in development mode ``temp_dir`` is its working folder."""
+        child = [sys.executable, "-I", "-S", "-B", "-c", BOOT, str(PROJECT), *site_packages()]
+        if self.bwrap is None:
+            return child
+        return [self.bwrap, *namespace_args(), *mount_args(limits), *env_args(), "--", *child]
+
+    def environment(self) -> dict[str, str]:
+        """The environment the command starts with: nothing of the worker's."""
+        return {} if self.bwrap else {name: "1" for name in THREADS} | cache_env()
+
+
+def site_packages() -> list[str]:
+    """The installed packages' folders (numpy, numba) for the child's sys.path."""
+    paths = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    return sorted(p for p in paths if os.path.isdir(p))
+
+
+def cache_env() -> dict[str, str]:
+    """Where the engine's compile cache is, for the child to read."""
+    return {"SASSLAB_NUMBA_CACHE": str(numba_cache_base()), "SASSLAB_NUMBA_CACHE_READONLY": "1"}
+
+
+def numba_cache_base() -> Path:
+    """The compile cache's base folder (the engine adds a folder per engine version)."""
+    from app.rl.agents.jit import cache_dir
+
+    return cache_dir().parent
+
+
+def namespace_args() -> list[str]:
+    return ["--unshare-all", "--die-with-parent", "--new-session", "--cap-drop", "ALL",
+            "--uid", "65534", "--gid", "65534", "--hostname", "sandbox"]
+
+
+def mount_args(limits: Limits) -> list[str]:
+    """Read-only system, Python, engine and cache; a private /tmp of ``tmp_mb``."""
+    args: list[str] = []
+    for path in SYSTEM:
+        if os.path.islink(path):
+            args += ["--symlink", os.readlink(path), path]
+        elif os.path.isdir(path):
+            args += ["--ro-bind", path, path]
+    args += ["--ro-bind-try", "/etc/ld.so.cache", "/etc/ld.so.cache"]
+    for path in python_roots() + [str(PROJECT / part) for part in CODE]:
+        args += ["--ro-bind", path, path]
+    cache = numba_cache_base()
+    if cache.is_dir():
+        args += ["--ro-bind", str(cache), str(cache)]
+    args += ["--proc", "/proc", "--dev", "/dev", "--size", str(limits.tmp_mb << 20),
+             "--tmpfs", "/tmp", "--chdir", "/tmp", "--remount-ro", "/"]
+    return args
+
+
+def python_roots() -> list[str]:
+    """The Python installation and the virtual environment, unless they are under /usr."""
+    roots = {os.path.realpath(sys.base_prefix), os.path.realpath(sys.prefix), sys.prefix}
+    return sorted(r for r in roots if not r.startswith("/usr/"))
+
+
+def env_args() -> list[str]:
+    args = ["--clearenv", "--setenv", "HOME", "/tmp", "--setenv", "PATH", "/usr/bin:/bin"]
+    for name, value in ({name: "1" for name in THREADS} | cache_env()).items():
+        args += ["--setenv", name, value]
+    return args
+
+
+@cache
+def bubblewrap_version(bwrap: str) -> str:
+    """bubblewrap's version number."""
+    out = subprocess.run([bwrap, "--version"], capture_output=True, text=True, check=False)
+    return out.stdout.split()[-1] if out.stdout.strip() else "unknown"
+
+
+def bubblewrap_works(bwrap: str) -> str | None:
+    """None if bubblewrap can make its namespaces here, else why not."""
+    probe = [bwrap, *namespace_args(), "--ro-bind", "/", "/", "--", "/bin/true"]
+    try:
+        done = subprocess.run(probe, capture_output=True, text=True, timeout=30, check=False)
+    except (OSError, subprocess.TimeoutExpired) as error:
+        return str(error)
+    return None if done.returncode == 0 else (done.stderr.strip() or f"exit {done.returncode}")
+
+
+def find_jail(allow_unsandboxed: bool | None = None) -> Jail:
+    """bubblewrap if it works; else the development mode if allowed; else SandboxUnavailable."""
+    if allow_unsandboxed is None:
+        allow_unsandboxed = os.environ.get(UNSANDBOXED_SETTING, "").lower() in ("1", "true", "yes")
+    bwrap = shutil.which("bwrap")
+    problem = bubblewrap_works(bwrap) if bwrap else "bubblewrap (bwrap) is not installed"
+    if problem is None:
+        return Jail(bwrap)
+    if allow_unsandboxed:
+        return Jail(None)
+    raise SandboxUnavailable(
+        f"cannot sandbox participant code: {problem}. Install it (apt-get install bubblewrap), "
+        f"or for development only set {UNSANDBOXED_SETTING}=1 to run participant code unjailed.")

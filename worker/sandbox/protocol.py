@@ -1,0 +1,108 @@
+"""The sandbox child's channels: one JSON document in, JSON lines out.
+
+The child writes one line per record to a dedicated pipe (never to stdout, where the
+participant's prints go): ``batch`` records as points are measured, then exactly one of
+``result`` (the run, possibly with the participant's error), ``limit`` (the child stopped
+itself at a limit) or ``fault`` (a platform error). The parent checks every line: a line
+that is too long, not JSON, of an unknown type, out of order or after the end is a
+violation that ends the run, never the worker.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+MAX_LINE_BYTES = 64 * 1024
+FINAL_TYPES = ("result", "limit", "fault")
+
+
+class ProtocolViolation(Exception):
+    """The child's output broke the protocol."""
+
+
+def encode(record: dict[str, Any]) -> bytes:
+    """One record as a JSON line."""
+    return json.dumps(record, separators=(",", ":"), allow_nan=False).encode() + b"\n"
+
+
+def decode(line: bytes) -> dict[str, Any]:
+    """One JSON line as a record of a known type; ProtocolViolation otherwise."""
+    if len(line) > MAX_LINE_BYTES:
+        raise ProtocolViolation(f"a line of {len(line)} bytes (at most {MAX_LINE_BYTES})")
+    try:
+        record = json.loads(line, parse_constant=_no_constants)
+    except (ValueError, UnicodeDecodeError) as error:
+        raise ProtocolViolation(f"a line that is not JSON ({error})") from None
+    if not isinstance(record, dict) or record.get("type") not in ("batch", *FINAL_TYPES):
+        raise ProtocolViolation("a record of no known type")
+    return record
+
+
+def _no_constants(name: str) -> float:
+    """NaN and infinities are not JSON; refuse them."""
+    raise ValueError(f"{name} is not allowed")
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+@dataclass
+class StreamCheck:
+    """Checks that batch records come in the procedure's order, each exactly once.
+
+    Repetition ``first``, ``first + 1`` ... each with ``points`` batches at games
+    ``batch_games, 2 * batch_games, ...``; then one final record.
+    """
+
+    repetitions: int
+    points: int
+    batch_games: int
+    first: int = 0
+    batches: list[dict[str, Any]] = field(default_factory=list)
+    final: dict[str, Any] | None = None
+
+    @property
+    def expected(self) -> int:
+        """How many batches a complete run has."""
+        return self.repetitions * self.points
+
+    def accept(self, record: dict[str, Any]) -> None:
+        """Take the next record, or raise ProtocolViolation."""
+        if self.final is not None:
+            raise ProtocolViolation("a record after the final one")
+        if record["type"] != "batch":
+            self.final = record
+            return
+        self._check_batch(record)
+        self.batches.append(record)
+
+    def _check_batch(self, record: dict[str, Any]) -> None:
+        count = len(self.batches)
+        if count >= self.expected:
+            raise ProtocolViolation("more batches than the procedure has")
+        repetition = self.first + count // self.points
+        games = (count % self.points + 1) * self.batch_games
+        score = record.get("score")
+        if record.get("repetition") != repetition or record.get("games") != games:
+            raise ProtocolViolation(f"batch {record.get('repetition')}/{record.get('games')} "
+                                    f"where {repetition}/{games} was due")
+        if not (isinstance(score, int | float) and not isinstance(score, bool) and math.isfinite(score)):
+            raise ProtocolViolation(f"a batch score that is not a finite number: {score!r}")
+        if not isinstance(record.get("t"), int | float):
+            raise ProtocolViolation("a batch without its time")
+
+    def check_complete(self) -> None:
+        """A successful result must follow every batch of the procedure."""
+        if len(self.batches) != self.expected:
+            raise ProtocolViolation(f"{len(self.batches)} batches of {self.expected}")
+        result = self.final or {}
+        curves = result.get("curves")
+        if not isinstance(curves, list) or len(curves) != self.repetitions:
+            raise ProtocolViolation("a result without one curve per repetition")
+        scores = [b["score"] for b in self.batches]
+        if [s for curve in curves for s in curve] != scores:
+            raise ProtocolViolation("a result whose curves differ from its batches")

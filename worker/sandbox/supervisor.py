@@ -1,0 +1,255 @@
+"""Start a sandbox child, feed it its job, read its channels, enforce the limits, and say how
+it ended: a result, the participant's error, a broken limit, a violation or a platform fault.
+
+The child writes results to its own pipe and the participant's prints go to another; both
+are read as they come, with caps, so a flood of either ends that run, never the worker.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import selectors
+import signal
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from app.rl.domains.registry import get_domain
+from app.rl.protocols import get_procedure
+from worker.sandbox.jail import Jail
+from worker.sandbox.limits import Limits
+from worker.sandbox.protocol import ProtocolViolation, StreamCheck, decode
+
+GRACE_SECONDS = 2.0
+"""How long after its wall limit the child has to report it before it is killed."""
+POLL_SECONDS = 0.1
+INTERNAL = "internal error, the researcher has been notified"
+
+
+@dataclass
+class Outcome:
+    """How a sandboxed run ended."""
+
+    status: str
+    """succeeded, failed or cancelled."""
+    result: dict[str, Any] | None = None
+    """The child's result record, when it finished (with ``error`` set on a participant's mistake)."""
+    error: dict[str, Any] | None = None
+    """{kind, message, line, function} as the participant sees it."""
+    detail: str | None = None
+    """Platform-only detail of a fault or violation (logged, never shown to participants)."""
+    output: str = ""
+    """What the participant's code printed (capped)."""
+    batches: list[dict[str, Any]] = field(default_factory=list)
+    cpu_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    max_rss_mb: float = 0.0
+
+
+def check_for(request: dict[str, Any]) -> StreamCheck:
+    """What a complete run of this request looks like, batch by batch."""
+    domain = get_domain(request["domain"])
+    procedure = get_procedure(domain, request.get("protocol", "test"))
+    return StreamCheck(request.get("repetitions") or procedure.repetitions, procedure.points,
+                       procedure.batch_games, request.get("first_repetition", 0))
+
+
+class Supervision:
+    """One child's life: its pipes, its deadline and what it has said so far."""
+
+    def __init__(self, jail: Jail, request: dict[str, Any], limits: Limits,
+                 on_batch: Callable[[dict[str, Any]], None],
+                 should_cancel: Callable[[], bool] | None) -> None:
+        self.jail, self.request, self.limits = jail, request, limits
+        self.on_batch, self.should_cancel = on_batch, should_cancel
+        self.stream = check_for(request)
+        self.output = bytearray()
+        self.pending = bytearray()
+        self.result_bytes = 0
+        self.stopped: tuple[str, str, str | None] | None = None
+        """(status, error kind, detail) when the parent stopped the child."""
+
+    def run(self) -> Outcome:
+        started = time.monotonic()
+        with tempfile.TemporaryDirectory(prefix="sasslab-run-") as temp_dir:
+            child, result_r = self._spawn(temp_dir)
+            usage = self._pump(child, result_r, started)
+        outcome = self._outcome(usage[0])
+        outcome.wall_seconds = time.monotonic() - started
+        outcome.cpu_seconds = usage[1].ru_utime + usage[1].ru_stime
+        outcome.max_rss_mb = usage[1].ru_maxrss / 1024
+        outcome.output = self.output[: self.limits.output_kb << 10].decode(errors="replace")
+        outcome.batches = self.stream.batches
+        return outcome
+
+    def _spawn(self, temp_dir: str) -> tuple[subprocess.Popen[bytes], int]:
+        result_r, result_w = os.pipe()
+        try:
+            child = subprocess.Popen(
+                self.jail.command(self.limits, temp_dir), stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.jail.environment(),
+                cwd=temp_dir, pass_fds=(result_w,), start_new_session=True)
+        finally:
+            os.close(result_w)
+        assert child.stdin is not None
+        job = json.dumps({"request": self.request, "limits": self.limits.as_dict(),
+                          "result_fd": result_w}).encode()
+        try:
+            child.stdin.write(job)
+            child.stdin.close()
+        except BrokenPipeError:
+            pass
+        return child, result_r
+
+    def _pump(self, child: subprocess.Popen[bytes], result_r: int,
+              started: float) -> tuple[int, Any]:
+        """Read both channels until the child is gone; its wait status and resource usage."""
+        assert child.stdout is not None
+        selector = selectors.DefaultSelector()
+        selector.register(child.stdout.fileno(), selectors.EVENT_READ, "output")
+        selector.register(result_r, selectors.EVENT_READ, "result")
+        deadline = started + self.limits.total_wall_seconds + GRACE_SECONDS
+        next_cancel_check = 0.0
+        try:
+            while selector.get_map():
+                for key, _ in selector.select(POLL_SECONDS):
+                    self._read(selector, key.fd, key.data)
+                now = time.monotonic()
+                if self.stopped is None and now > deadline:
+                    self.stopped = ("failed", "time_limit", "killed at the wall-time limit")
+                if self.should_cancel and now >= next_cancel_check and self.stopped is None:
+                    next_cancel_check = now + 0.25
+                    if self.should_cancel():
+                        self.stopped = ("cancelled", "cancelled", None)
+                if self.stopped is not None:
+                    kill(child)
+                    break
+        finally:
+            selector.close()
+            os.close(result_r)
+            child.stdout.close()
+        kill(child) if self.stopped else None
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = status
+        return status, usage
+
+    def _read(self, selector: selectors.BaseSelector, fd: int, channel: str) -> None:
+        data = os.read(fd, 65536)
+        if not data:
+            selector.unregister(fd)
+            return
+        if channel == "output":
+            self.output += data
+            if len(self.output) > self.limits.output_kb << 10 and self.stopped is None:
+                self.stopped = ("failed", "output_limit", None)
+            return
+        self.result_bytes += len(data)
+        if self.result_bytes > self.limits.result_kb << 10:
+            self._violation(f"more than {self.limits.result_kb} KB of results")
+            return
+        self.pending += data
+        self._take_lines()
+
+    def _take_lines(self) -> None:
+        while self.stopped is None and b"\n" in self.pending:
+            line, _, rest = self.pending.partition(b"\n")
+            self.pending = bytearray(rest)
+            try:
+                record = decode(bytes(line))
+                self.stream.accept(record)
+            except ProtocolViolation as error:
+                self._violation(str(error))
+                return
+            if record["type"] == "batch":
+                self.on_batch(record)
+        if len(self.pending) > 64 * 1024:
+            self._violation("a result line without an end")
+
+    def _violation(self, detail: str) -> None:
+        if self.stopped is None:
+            self.stopped = ("failed", "violation", detail)
+
+    def _outcome(self, status: int) -> Outcome:
+        if self.stopped is not None:
+            return self._stopped_outcome(status)
+        final = self.stream.final
+        if final is None:
+            return self._crash_outcome(status)
+        if final["type"] == "limit":
+            return Outcome("failed", error=participant_error(final))
+        if final["type"] == "fault":
+            return Outcome("failed", error=internal_error(), detail=str(final.get("detail")))
+        if final.get("error"):
+            return Outcome("failed", result=final, error=participant_error(final["error"]))
+        try:
+            self.stream.check_complete()
+        except ProtocolViolation as error:
+            return Outcome("failed", error=violation_error(), detail=str(error))
+        return Outcome("succeeded", result=final)
+
+    def _stopped_outcome(self, status: int) -> Outcome:
+        assert self.stopped is not None
+        state, kind, detail = self.stopped
+        if state == "cancelled":
+            return Outcome("cancelled", error={"kind": "cancelled", "message": "the run was cancelled",
+                                               "line": None, "function": None})
+        if kind == "violation":
+            return Outcome("failed", error=violation_error(), detail=detail)
+        final = self.stream.final
+        if kind == "time_limit" and final is not None and final.get("type") == "limit":
+            return Outcome("failed", error=participant_error(final))
+        message = {"time_limit": f"the run took longer than its {self.limits.total_wall_seconds:g} s",
+                   "output_limit": f"your code printed more than {self.limits.output_kb} KB"}[kind]
+        return Outcome("failed", error=limit_error(kind, message), detail=detail)
+
+    def _crash_outcome(self, status: int) -> Outcome:
+        """The child ended without a final record: a limit the kernel enforced, or a fault."""
+        if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (signal.SIGXCPU, signal.SIGKILL):
+            message = f"the run used more than its {self.limits.total_cpu_seconds:g} s of CPU time"
+            return Outcome("failed", error=limit_error("time_limit", message))
+        if os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGXFSZ:
+            message = f"your code wrote a file larger than {self.limits.file_size_mb} MB"
+            return Outcome("failed", error=limit_error("output_limit", message))
+        tail = self.output[-4000:].decode(errors="replace")
+        if b"MemoryError" in self.output[-4000:] or b"out of memory" in self.output[-4000:].lower():
+            message = f"the run needed more than its {self.limits.memory_mb} MB of memory"
+            return Outcome("failed", error=limit_error("memory_limit", message))
+        return Outcome("failed", error=internal_error(),
+                       detail=f"child ended with wait status {status} and no result; output: {tail}")
+
+
+def kill(child: subprocess.Popen[bytes]) -> None:
+    """Kill the child at once (bubblewrap's death takes the whole jail with it)."""
+    try:
+        os.killpg(child.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+def participant_error(record: dict[str, Any]) -> dict[str, Any]:
+    return {"kind": str(record.get("kind")), "message": str(record.get("message")),
+            "line": record.get("line"), "function": record.get("function")}
+
+
+def limit_error(kind: str, message: str) -> dict[str, Any]:
+    return {"kind": kind, "message": message, "line": None, "function": None}
+
+
+def internal_error() -> dict[str, Any]:
+    return limit_error("internal", INTERNAL)
+
+
+def violation_error() -> dict[str, Any]:
+    return limit_error("forbidden", "the run wrote something that is not a valid result "
+                                    "(the sandbox's result channel is not for participant code)")
+
+
+def run_sandboxed(jail: Jail, request: dict[str, Any], limits: Limits,
+                  on_batch: Callable[[dict[str, Any]], None] | None = None,
+                  should_cancel: Callable[[], bool] | None = None) -> Outcome:
+    """Run ``request`` (a RunRequest as plain data) in a jailed child within ``limits``."""
+    return Supervision(jail, request, limits, on_batch or (lambda _: None), should_cancel).run()
