@@ -88,7 +88,15 @@ def read_roots() -> list[str]:
     return sorted({sys.prefix, sys.base_prefix, os.path.join(engine, "app")})
 
 
-def run(job: dict[str, Any], channel: Channel) -> None:
+def memory_result(record: dict[str, Any], limits: Limits) -> dict[str, Any]:
+    """A MemoryError in the participant's code, told as the limit it hit."""
+    error = dict(record["error"])
+    where = f"{error['function']} needed" if error.get("function") else "your file needed"
+    error["message"] = f"{where} more memory than the run's {limits.memory_mb} MB"
+    return {**record, "error": error}
+
+
+def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
     """Run the job's request, sending each record as it comes."""
     from app.rl.runs import RunRequest, stream  # after the limits: the engine is big
 
@@ -99,6 +107,8 @@ def run(job: dict[str, Any], channel: Channel) -> None:
             record["t"] = time.time()
         elif watch.refusals:
             record = forbidden_result(record, watch.refusals[0])
+        elif (record.get("error") or {}).get("kind") == "memory_limit":
+            record = memory_result(record, limits)
         channel.send(record)
 
 
@@ -118,7 +128,7 @@ def main() -> None:
     channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0))
     install_limit_handlers(channel, limits)
     try:
-        run(job, channel)
+        run(job, channel, limits)
     except MemoryError:
         channel.send({"type": "limit", "kind": "memory_limit", "line": None, "function": None,
                       "message": f"the run needed more than its {limits.memory_mb} MB of memory"})
