@@ -1,0 +1,66 @@
+"""Settings read from the environment."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+def _default_data_dir() -> Path:
+    """Where the platform keeps its files when nothing else is configured."""
+    return Path.home() / ".local" / "share" / "sasslab"
+
+
+class Settings(BaseSettings):
+    """The platform's settings; each field is read from the environment variable named beside it."""
+
+    # No prefix: DATABASE_URL and REDIS_URL are the names hosting services set. A field whose
+    # variable is not its upper-cased name carries an alias and answers to that name only:
+    # populate_by_name would also read ALLOW_UNSANDBOXED from the environment, a second, quiet
+    # way to turn the sandbox off. So code passes aliases too, and extra="forbid" refuses a
+    # field name given by mistake instead of ignoring it. An empty variable (DATABASE_URL= in a
+    # compose file) counts as unset.
+    model_config = SettingsConfigDict(env_prefix="", extra="forbid", env_ignore_empty=True)
+
+    # Both URLs may hold passwords: repr=False keeps them out of logs and tracebacks.
+    database_url: str | None = Field(default=None, alias="DATABASE_URL", repr=False)
+    """DATABASE_URL: an SQLAlchemy URL; None means SQLite in data_dir."""
+    redis_url: str | None = Field(default=None, alias="REDIS_URL", repr=False)
+    """REDIS_URL: the Celery broker; None means the embedded broker in broker_dir."""
+    data_dir: Path = Field(default_factory=_default_data_dir, alias="SASSLAB_DATA_DIR")
+    """SASSLAB_DATA_DIR: the SQLite database and the embedded broker live here."""
+    allow_unsandboxed: bool = Field(default=False, alias="SASSLAB_DEV_ALLOW_UNSANDBOXED")
+    """SASSLAB_DEV_ALLOW_UNSANDBOXED: run participant code without a sandbox (development only)."""
+    worker_concurrency: int = Field(default=2, ge=1)
+    """WORKER_CONCURRENCY: runs one worker process executes at once."""
+    stale_after_seconds: float = Field(default=30.0, gt=0)
+    """STALE_AFTER_SECONDS: a running run with no heartbeat for this long is stale."""
+    max_attempts: int = Field(default=2, ge=1)
+    """MAX_ATTEMPTS: how many times a run is started before it is failed for good."""
+    requeue_queued_after_seconds: float = Field(default=120.0, gt=0)
+    """REQUEUE_QUEUED_AFTER_SECONDS: a run queued this long without starting is sent again."""
+
+    @field_validator("data_dir")
+    @classmethod
+    def _absolute_data_dir(cls, value: Path) -> Path:
+        """Expand ~ and anchor relative paths, so the web app and workers agree whatever their cwd."""
+        return value.expanduser().absolute()
+
+    @property
+    def effective_database_url(self) -> str:
+        """DATABASE_URL, or the SQLite file in data_dir."""
+        return self.database_url or f"sqlite:///{self.data_dir / 'sasslab.db'}"
+
+    @property
+    def broker_dir(self) -> Path:
+        """The embedded broker's folder."""
+        return self.data_dir / "broker"
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process's settings, read once; tests call get_settings.cache_clear() after changing env."""
+    return Settings()

@@ -1,0 +1,88 @@
+"""Database engines, sessions and migrations, the same way for SQLite and PostgreSQL."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from alembic import command
+from alembic.config import Config
+from sqlalchemy import Engine, create_engine, event
+from sqlalchemy.engine import URL, make_url
+from sqlalchemy.orm import Session, sessionmaker
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+"""The checkout's root, which holds alembic.ini and migrations/."""
+
+SQLITE_BUSY_TIMEOUT_MS = 30_000
+"""How long an SQLite connection waits for another process's write lock before failing."""
+
+
+def utcnow() -> datetime:
+    """The current time, timezone-aware, in UTC."""
+    return datetime.now(UTC)
+
+
+def make_engine(url: str | URL) -> Engine:
+    """An engine set up for the backend the URL names."""
+    url = make_url(url)
+    if url.get_backend_name() == "sqlite":
+        return _make_sqlite_engine(url)
+    # Connections idle in the pool die when the server restarts; pre-ping replaces them.
+    return create_engine(url, pool_pre_ping=True)
+
+
+def _make_sqlite_engine(url: URL) -> Engine:
+    """An SQLite engine shared by the web app's threads and safe next to worker processes."""
+    path = _sqlite_file(url)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    # The web server hands connections between threads; the pool keeps one thread per connection.
+    engine = create_engine(url, connect_args={"check_same_thread": False})
+    event.listen(engine, "connect", _configure_sqlite_connection)
+    return engine
+
+
+def _sqlite_file(url: URL) -> Path | None:
+    """The database file an SQLite URL names, or None for an in-memory or URI database."""
+    database = url.database
+    if not database or database == ":memory:" or database.startswith("file:"):
+        return None
+    return Path(database)
+
+
+def _configure_sqlite_connection(dbapi_connection: Any, _record: Any) -> None:
+    """Turn on WAL, a busy timeout and foreign keys, which SQLite sets per connection."""
+    cursor = dbapi_connection.cursor()
+    try:
+        # WAL lets the web app read while a worker writes batches.
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+        # Without this, ON DELETE CASCADE and every foreign key are ignored.
+        cursor.execute("PRAGMA foreign_keys=ON")
+    finally:
+        cursor.close()
+
+
+def make_session_factory(engine: Engine) -> sessionmaker[Session]:
+    """Sessions whose objects stay readable after commit (results are returned after the edge commits)."""
+    return sessionmaker(bind=engine, expire_on_commit=False)
+
+
+def alembic_config(url: str | URL | None = None) -> Config:
+    """Alembic's configuration for this project, usable from any working directory."""
+    config = Config(str(PROJECT_ROOT / "alembic.ini"))
+    # The ini's paths are relative to its own folder (%(here)s), so any cwd works; its logging
+    # setup is for the alembic command only and would replace the app's.
+    config.attributes["configure_logging"] = False
+    if url is not None:
+        # Passed as an attribute, not an ini option: configparser would read a '%' in a
+        # password as interpolation, and the URL stays out of anything Alembic prints.
+        config.attributes["url"] = url
+    return config
+
+
+def upgrade(url: str | URL | None = None, revision: str = "head") -> None:
+    """Migrate the database at url (default: the settings' database) to revision."""
+    command.upgrade(alembic_config(url), revision)

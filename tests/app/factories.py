@@ -1,0 +1,55 @@
+"""Typed factories for the run models, with just enough filled in to be stored."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from app.core.db import utcnow
+from app.models import Evaluation, Run, RunBatch, RunKind
+
+
+def request_dict(**overrides: Any) -> dict[str, Any]:
+    """A run request as the sandbox receives it."""
+    request: dict[str, Any] = {"domain": "pursuit-v1", "condition": "QR", "protocol": "test", "seed": 7}
+    return request | overrides
+
+
+def make_evaluation(**overrides: Any) -> Evaluation:
+    """An evaluation of a QR Pursuit agent over three repetitions."""
+    fields: dict[str, Any] = {
+        "domain": "pursuit-v1",
+        "condition": "QR",
+        "protocol": "evaluate",
+        "seed": 7,
+        "repetitions": 3,
+        "request": request_dict(protocol="evaluate"),
+        "engine_version": "test-engine",
+    }
+    return Evaluation(**(fields | overrides))
+
+
+def make_run(**overrides: Any) -> Run:
+    """A queued test run of a QR Pursuit agent."""
+    fields: dict[str, Any] = {
+        "kind": RunKind.TEST.value,
+        "domain": "pursuit-v1",
+        "condition": "QR",
+        "protocol": "test",
+        "seed": 7,
+        "request": request_dict(),
+        "engine_version": "test-engine",
+        "limits": {"seconds": 60, "memory_mb": 512},
+    }
+    return Run(**(fields | overrides))
+
+
+def make_batch(repetition: int = 0, index: int = 0, emitted_at: datetime | None = None) -> RunBatch:
+    """One curve point, 100 games further on per index."""
+    return RunBatch(
+        repetition=repetition,
+        index=index,
+        games=100 * (index + 1),
+        score=50.0 - index,
+        emitted_at=emitted_at or utcnow(),
+    )

@@ -1,0 +1,132 @@
+"""The Alembic history against the models, on SQLite and, when configured, PostgreSQL."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import pytest
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from alembic.script import ScriptDirectory
+from sqlalchemy import inspect
+
+from app.core.config import get_settings
+from app.core.db import alembic_config, make_engine, make_session_factory, upgrade
+from app.models import Base, Run
+from tests.app.factories import make_batch, make_run
+
+pytestmark = pytest.mark.db
+
+TABLES = {"alembic_version", "evaluations", "runs", "run_batches"}
+
+
+def current_revision(url: str) -> str | None:
+    """The revision the database is at."""
+    engine = make_engine(url)
+    try:
+        with engine.connect() as connection:
+            return MigrationContext.configure(connection).get_current_revision()
+    finally:
+        engine.dispose()
+
+
+def table_names(url: str) -> set[str]:
+    """The tables in the database."""
+    engine = make_engine(url)
+    try:
+        return set(inspect(engine).get_table_names())
+    finally:
+        engine.dispose()
+
+
+def head() -> str | None:
+    """The newest revision in migrations/."""
+    return ScriptDirectory.from_config(alembic_config()).get_current_head()
+
+
+def test_upgrade_creates_the_tables(database_url: str) -> None:
+    upgrade(database_url)
+    assert table_names(database_url) == TABLES
+    assert current_revision(database_url) == head()
+
+
+def test_the_migrated_schema_matches_the_models(migrated_url: str) -> None:
+    engine = make_engine(migrated_url)
+    try:
+        with engine.connect() as connection:
+            context = MigrationContext.configure(
+                connection, opts={"compare_type": True, "compare_server_default": True}
+            )
+            assert compare_metadata(context, Base.metadata) == []
+    finally:
+        engine.dispose()
+
+
+def test_upgrading_again_changes_nothing_and_keeps_the_data(database_url: str) -> None:
+    upgrade(database_url)
+    engine = make_engine(database_url)
+    with make_session_factory(engine)() as session:
+        session.add(make_run(batches=[make_batch()]))
+        session.commit()
+    upgrade(database_url)
+    with make_session_factory(engine)() as session:
+        assert [len(run.batches) for run in session.query(Run)] == [1]
+    engine.dispose()
+    assert current_revision(database_url) == head()
+
+
+def test_downgrade_removes_everything_and_upgrade_restores_it(database_url: str) -> None:
+    upgrade(database_url)
+    command.downgrade(alembic_config(database_url), "base")
+    assert table_names(database_url) == {"alembic_version"}
+    upgrade(database_url)
+    assert table_names(database_url) == TABLES
+
+
+def test_constraint_names_follow_the_convention(migrated_url: str) -> None:
+    engine = make_engine(migrated_url)
+    try:
+        inspector = inspect(engine)
+        tables = ("evaluations", "runs", "run_batches")
+        foreign_keys = {fk["name"] for table in tables for fk in inspector.get_foreign_keys(table)}
+        uniques = {uq["name"] for table in tables for uq in inspector.get_unique_constraints(table)}
+        checks = {ck["name"] for table in tables for ck in inspector.get_check_constraints(table)}
+        indexes = {ix["name"] for table in tables for ix in inspector.get_indexes(table)} - uniques
+        assert foreign_keys == {"fk_runs_evaluation_id_evaluations", "fk_run_batches_run_id_runs"}
+        assert uniques == {"uq_runs_evaluation_id_repetition", "uq_run_batches_run_id_repetition_index"}
+        assert checks == {"ck_evaluations_status", "ck_runs_kind", "ck_runs_status"}
+        assert indexes == {
+            "ix_evaluations_submission_id",
+            "ix_runs_status_heartbeat_at",
+            "ix_runs_session_id_status",
+        }
+    finally:
+        engine.dispose()
+
+
+def test_upgrade_works_from_any_directory(
+    database_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    upgrade(database_url)
+    assert table_names(database_url) == TABLES
+
+
+def test_upgrade_without_a_url_migrates_the_configured_database(
+    database_url: str, clean_settings: pytest.MonkeyPatch
+) -> None:
+    clean_settings.setenv("DATABASE_URL", database_url)
+    upgrade()
+    assert table_names(database_url) == TABLES
+    assert get_settings().effective_database_url == database_url
+
+
+def test_offline_mode_writes_the_sql(database_url: str) -> None:
+    config = alembic_config(database_url)
+    config.output_buffer = io.StringIO()
+    command.upgrade(config, "head", sql=True)
+    sql = config.output_buffer.getvalue()
+    assert "CREATE TABLE run_batches" in sql
+    assert table_names(database_url) <= {"alembic_version"}
