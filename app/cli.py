@@ -52,9 +52,11 @@ def parse_options(options: tuple[str, ...]) -> dict[str, bool]:
               help="A study option, e.g. bootstrap_after_goal=true (repeatable).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the result as JSON here ('-' for stdout).")
+@click.option("--no-sandbox", is_flag=True,
+              help="Run in this process, for trusted code (default: in the sandbox).")
 def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: int,
           repetitions: int | None, tile_coding: bool, lam: float | None,
-          options: tuple[str, ...], json_path: Path | None) -> None:
+          options: tuple[str, ...], json_path: Path | None, no_sandbox: bool) -> None:
     """Train and test an agent by a domain's procedure, with a progress bar and a summary."""
     request = RunRequest(domain, condition.upper(), agent.read_text() if agent else None,
                          protocol, seed, repetitions, tile_coding, lam, parse_options(options))
@@ -62,7 +64,10 @@ def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: 
         request.check()
     except ValueError as error:
         raise click.UsageError(str(error)) from None
-    result = run_with_progress(request, str(agent) if agent else "agent.py")
+    if no_sandbox:
+        result = run_with_progress(request, str(agent) if agent else "agent.py")
+    else:
+        result = run_jailed_with_progress(request)
     result.pop("type")
     write_json(json_path, result)
     if result["error"]:
@@ -88,6 +93,53 @@ def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
             progress.update(task, advance=1,
                             score=f"{domain.score_name} {record['score']:.3f}")
     raise RuntimeError("the run ended without a result")
+
+
+def progress_bar(request: RunRequest) -> tuple[Progress, Any]:
+    """A progress bar for the request's batches, and its task."""
+    domain = get_domain(request.domain)
+    procedure = get_procedure(domain, request.protocol)
+    total = procedure.points * (request.repetitions or procedure.repetitions)
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("{task.fields[score]}"), TimeElapsedColumn())
+    progress = Progress(*columns, console=console)
+    return progress, progress.add_task(f"{domain.id} {request.condition} (sandboxed)", total=total,
+                                       score="")
+
+
+def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
+    """Run the request in the sandbox (as workers do), with a progress bar; the result record."""
+    # The command line composes the engine and the sandbox; the web side never imports worker.
+    from worker.sandbox.jail import SandboxUnavailable, find_jail
+    from worker.sandbox.limits import limits_for
+    from worker.sandbox.supervisor import run_sandboxed
+
+    try:
+        jail = find_jail()
+    except SandboxUnavailable as error:
+        raise click.ClickException(f"{error} (or pass --no-sandbox for trusted code)") from None
+    domain = get_domain(request.domain)
+    limits = limits_for(domain.id, request.protocol,
+                        request.repetitions or get_procedure(domain, request.protocol).repetitions)
+    progress, task = progress_bar(request)
+
+    def advance(record: dict[str, Any]) -> None:
+        progress.update(task, advance=1, score=f"{domain.score_name} {record['score']:.3f}")
+
+    with progress:
+        outcome = run_sandboxed(jail, request.as_dict(), limits, on_batch=advance)
+    if outcome.output:
+        console.print(f"[dim]your code printed:[/dim]\n{outcome.output.rstrip()}")
+    if outcome.detail:
+        console.print(f"[dim]{outcome.detail}[/dim]")
+    return outcome.result or failed_result(request, domain, outcome.error)
+
+
+def failed_result(request: RunRequest, domain: DomainSpec, error: dict[str, Any] | None) -> dict[str, Any]:
+    """The result record of a run the sandbox stopped."""
+    return {"type": "result", "domain": domain.id, "condition": request.condition.upper(),
+            "protocol": request.protocol, "seed": request.seed, "batches": [], "average": None,
+            "asymptotic": None, "lower_is_better": domain.lower_is_better, "error": error}
 
 
 def print_summary(domain: DomainSpec, result: dict[str, Any]) -> None:
@@ -157,3 +209,49 @@ def bench(quick: bool, evaluation: bool, json_path: Path | None) -> None:
 
     figures = run_benchmarks(quick=quick, evaluation=evaluation, log=console.print)
     write_json(json_path, figures)
+
+
+@main.group()
+def db() -> None:
+    """The platform's database."""
+
+
+@db.command("upgrade")
+def db_upgrade() -> None:
+    """Migrate the database (DATABASE_URL, or SQLite in the data folder) to the latest schema."""
+    from app.core.config import get_settings
+    from app.core.db import upgrade
+
+    upgrade(get_settings().effective_database_url)
+    console.print("database is up to date")
+
+
+@main.command()
+@click.option("--concurrency", type=int, help="Runs at once (default: WORKER_CONCURRENCY, 2).")
+@click.option("--loglevel", default="info", show_default=True)
+def worker(concurrency: int | None, loglevel: str) -> None:
+    """Start a worker: checks the sandbox, migrates, fills the compile cache, then takes runs."""
+    import os
+
+    from app.core.config import get_settings
+    from app.core.db import upgrade
+    from app.core.queue import QUEUE
+    from app.rl.warmup import warm_all
+    from worker.sandbox.jail import SandboxUnavailable, find_jail
+
+    settings = get_settings()
+    try:
+        jail = find_jail(settings.allow_unsandboxed)
+    except SandboxUnavailable as error:
+        raise click.ClickException(str(error)) from None
+    if jail.bwrap is None:
+        console.print(f"[bold red]WARNING: participant code will run WITHOUT a sandbox "
+                      f"({jail.description}). Every run records it.[/bold red]")
+    upgrade(settings.effective_database_url)
+    console.print(f"compile cache ready in {warm_all():.1f} s; sandbox: {jail.description}")
+    from worker.celery_app import app as celery
+
+    celery.worker_main(["worker", f"--concurrency={concurrency or settings.worker_concurrency}",
+                        "--pool=prefork", f"--loglevel={loglevel}", "-Q", QUEUE,
+                        "-n", f"sasslab-{os.getpid()}@%h", "--without-gossip", "--without-mingle",
+                        "--without-heartbeat"])

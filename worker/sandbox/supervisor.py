@@ -7,6 +7,7 @@ are read as they come, with caps, so a flood of either ends that run, never the 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import selectors
@@ -77,7 +78,12 @@ class Supervision:
         started = time.monotonic()
         with tempfile.TemporaryDirectory(prefix="sasslab-run-") as temp_dir:
             child, result_r = self._spawn(temp_dir)
-            usage = self._pump(child, result_r, started)
+            try:
+                usage = self._pump(child, result_r, started)
+            except BaseException:  # a task time limit or shutdown: the child goes too
+                kill(child)
+                child.wait()
+                raise
         outcome = self._outcome(usage[0])
         outcome.wall_seconds = time.monotonic() - started
         outcome.cpu_seconds = usage[1].ru_utime + usage[1].ru_stime
@@ -224,10 +230,8 @@ class Supervision:
 
 def kill(child: subprocess.Popen[bytes]) -> None:
     """Kill the child at once (bubblewrap's death takes the whole jail with it)."""
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(child.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
 
 
 def participant_error(record: dict[str, Any]) -> dict[str, Any]:

@@ -8,23 +8,13 @@ to the engine starts a fresh cache.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 
 import numba as nb
 from numba.core import caching
 
-ENGINE = Path(__file__).resolve().parent.parent
-
-
-def engine_hash() -> str:
-    """A short hash of every source file of the engine."""
-    digest = hashlib.sha256()
-    for path in sorted(ENGINE.rglob("*.py")):
-        digest.update(path.relative_to(ENGINE).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+from app.rl.version import engine_hash
 
 
 def cache_dir() -> Path:

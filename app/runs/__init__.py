@@ -1,0 +1,1 @@
+"""Runs of agents: participant test runs and evaluations, from request to stored curve."""

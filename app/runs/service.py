@@ -1,0 +1,342 @@
+"""Runs and evaluations: create, cancel, claim, record, finish, sweep and aggregate.
+
+Every function takes the session first and never commits: the edge (a web request, the
+worker's runner) does. State changes that workers race on are single conditional UPDATEs
+(``... WHERE status = 'running' AND attempt = :seen``), so a re-delivered job, a second
+worker or a sweep can never write a run twice.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from datetime import datetime, timedelta
+from typing import Any, cast
+
+import numpy as np
+from sqlalchemy import CursorResult, Executable, delete, select, update
+from sqlalchemy.orm import Session
+
+from app.core.db import utcnow
+from app.jobs import Job, enqueue_after_commit
+from app.models import Evaluation, Run, RunBatch
+from app.models.run import EvaluationStatus, RunKind, RunStatus
+from app.rl.runs import RunRequest
+from app.rl.version import engine_version
+
+RUN_TASK = "sasslab.run"
+EVALUATE_TASK = "sasslab.evaluate"
+FINISHED = (RunStatus.SUCCEEDED, RunStatus.FAILED, RunStatus.CANCELLED)
+ACTIVE = (RunStatus.QUEUED, RunStatus.RUNNING)
+TASK_MARGIN_SECONDS = 120.0
+"""Celery's soft time limit is the sandbox's wall limit plus this; its hard limit 60 s more."""
+INTERRUPTED = "the run was interrupted by a worker failure; the researcher has been notified"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A run a worker now owns: what to run, and the attempt its writes must carry."""
+
+    run_id: int
+    attempt: int
+    request: dict[str, Any]
+    limits: dict[str, Any]
+
+
+def updated(db: Session, statement: Executable) -> int:
+    """Run an UPDATE; how many rows it changed (0 when its conditions no longer held)."""
+    result = cast(CursorResult[Any], db.execute(statement))
+    return result.rowcount
+
+
+def source_hash(source: str | None) -> str | None:
+    """The SHA-256 of a participant's file."""
+    return hashlib.sha256(source.encode()).hexdigest() if source is not None else None
+
+
+def new_run(kind: RunKind, request: RunRequest, limits: dict[str, Any], **links: Any) -> Run:
+    """A queued run of ``request`` within ``limits``, with everything needed to re-run it."""
+    return Run(kind=kind.value, status=RunStatus.QUEUED.value, domain=request.domain,
+               condition=request.condition.upper(), protocol=request.protocol, seed=request.seed,
+               request=request.as_dict(), source=request.source, source_sha256=source_hash(request.source),
+               engine_version=engine_version(), limits=limits, queued_at=utcnow(), **links)
+
+
+def run_job(run: Run) -> Job:
+    """The job that executes ``run``, with Celery time limits above the sandbox's own."""
+    wall = float(run.limits["wall_seconds"]) + float(run.limits["startup_seconds"])
+    return Job(RUN_TASK, {"run_id": run.id}, soft_time_limit=wall + TASK_MARGIN_SECONDS,
+               time_limit=wall + TASK_MARGIN_SECONDS + 60)
+
+
+def enqueue_run(db: Session, run: Run) -> None:
+    """Send the run's job once ``db`` commits."""
+    enqueue_after_commit(db, run_job(run))
+
+
+def create_test_run(db: Session, request: RunRequest, limits: dict[str, Any],
+                    session_id: int | None = None) -> Run:
+    """A participant's test run, queued; their session's earlier active run is cancelled."""
+    request.check()
+    if session_id is not None:
+        cancel_session_runs(db, session_id)
+    run = new_run(RunKind.TEST, request, limits, session_id=session_id)
+    db.add(run)
+    db.flush()
+    enqueue_run(db, run)
+    return run
+
+
+def cancel_session_runs(db: Session, session_id: int) -> list[int]:
+    """Cancel every active run of a participant session; their ids."""
+    ids = db.scalars(select(Run.id).where(Run.session_id == session_id,
+                                          Run.status.in_(ACTIVE))).all()
+    for run_id in ids:
+        request_cancel(db, run_id)
+    return list(ids)
+
+
+def request_cancel(db: Session, run_id: int) -> None:
+    """A queued run is cancelled at once; a running one when its worker next looks (< 0.5 s)."""
+    now = utcnow()
+    db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.QUEUED)
+               .values(status=RunStatus.CANCELLED.value, cancel_requested=True, finished_at=now,
+                       error_kind="cancelled", error_message="the run was cancelled"))
+    db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.RUNNING)
+               .values(cancel_requested=True))
+
+
+def create_evaluation(db: Session, request: RunRequest, limits: dict[str, Any],
+                      repetitions: int | None = None, submission_id: int | None = None) -> Evaluation:
+    """An evaluation of ``request``'s agent; a job fans it out into one run per repetition."""
+    request.check()
+    count = repetitions or request.repetitions or procedure_repetitions(request)
+    evaluation = Evaluation(status=EvaluationStatus.RUNNING.value, domain=request.domain,
+                            condition=request.condition.upper(), protocol=request.protocol,
+                            seed=request.seed, repetitions=count, request=request.as_dict(),
+                            source=request.source, source_sha256=source_hash(request.source),
+                            engine_version=engine_version(), submission_id=submission_id,
+                            result={"limits": limits})
+    db.add(evaluation)
+    db.flush()
+    enqueue_after_commit(db, Job(EVALUATE_TASK, {"evaluation_id": evaluation.id}))
+    return evaluation
+
+
+def procedure_repetitions(request: RunRequest) -> int:
+    """How many repetitions the request's procedure has."""
+    from app.rl.domains.registry import get_domain
+    from app.rl.protocols import get_procedure
+
+    return get_procedure(get_domain(request.domain), request.protocol).repetitions
+
+
+def fan_out(db: Session, evaluation_id: int) -> list[int]:
+    """Make the evaluation's missing repetition runs and send every queued one; their ids."""
+    evaluation = db.get(Evaluation, evaluation_id)
+    if evaluation is None or evaluation.status != EvaluationStatus.RUNNING:
+        return []
+    request = RunRequest.from_dict(evaluation.request)
+    limits = dict((evaluation.result or {})["limits"])
+    present = {run.repetition for run in evaluation.runs}
+    for repetition in range(evaluation.repetitions):
+        if repetition not in present:
+            one = replace(request, repetitions=1, first_repetition=repetition)
+            evaluation.runs.append(new_run(RunKind.REPETITION, one, limits, repetition=repetition))
+    db.flush()
+    queued = [run for run in evaluation.runs if run.status == RunStatus.QUEUED]
+    for run in queued:
+        enqueue_run(db, run)
+    return [run.id for run in queued]
+
+
+def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_attempts: int,
+              worker_alive: Callable[[str], bool]) -> Claim | None:
+    """Take the run for ``worker``; None when it is finished, cancelled or live elsewhere.
+
+    A run left running by a dead worker (stale heartbeat, or a dead process on this host) is
+    taken over and its batches cleared, unless it has had ``max_attempts`` already: then it
+    fails with a reason.
+    """
+    run = db.get(Run, run_id, populate_existing=True)
+    if run is None or run.status in FINISHED:
+        return None
+    now = utcnow()
+    if run.status == RunStatus.RUNNING:
+        if not abandoned(run, now, stale_after, worker_alive):
+            return None  # a duplicate delivery of a run that is alive elsewhere
+        if run.attempt >= max_attempts:
+            fail_interrupted(db, run, run.attempt)
+            return None
+    took = updated(db, update(Run).where(Run.id == run_id, Run.status == run.status,
+                                        Run.attempt == run.attempt, Run.cancel_requested.is_(False))
+                      .values(status=RunStatus.RUNNING.value, attempt=run.attempt + 1, worker=worker,
+                              started_at=now, heartbeat_at=now))
+    if took != 1:
+        return None
+    db.execute(delete(RunBatch).where(RunBatch.run_id == run_id))
+    return Claim(run_id, run.attempt + 1, run.request, run.limits)
+
+
+def abandoned(run: Run, now: datetime, stale_after: float, worker_alive: Callable[[str], bool]) -> bool:
+    """Whether a running run's worker is gone: no heartbeat lately, or its process is dead."""
+    if run.heartbeat_at is None or run.heartbeat_at < now - timedelta(seconds=stale_after):
+        return True
+    return run.worker is not None and not worker_alive(run.worker)
+
+
+def fail_interrupted(db: Session, run: Run, attempt: int) -> None:
+    """Fail a run whose every attempt was lost with its worker."""
+    db.execute(update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING, Run.attempt == attempt)
+               .values(status=RunStatus.FAILED.value, finished_at=utcnow(), error_kind="internal",
+                       error_message=INTERRUPTED,
+                       error_detail=f"worker {run.worker} stopped; {attempt} of {attempt} attempts lost"))
+
+
+def owns(db: Session, run_id: int, attempt: int) -> bool:
+    """Heartbeat: True while this attempt still owns the running run and no cancel is asked."""
+    done = updated(db, update(Run).where(Run.id == run_id, Run.attempt == attempt,
+                                        Run.status == RunStatus.RUNNING, Run.cancel_requested.is_(False))
+                      .values(heartbeat_at=utcnow()))
+    return done == 1
+
+
+def cancel_requested(db: Session, run_id: int, attempt: int) -> bool:
+    """Whether this attempt should stop: cancelled, or no longer the run's owner."""
+    row = db.execute(select(Run.status, Run.attempt, Run.cancel_requested)
+                     .where(Run.id == run_id)).one_or_none()
+    return row is None or row.status != RunStatus.RUNNING or row.attempt != attempt or row.cancel_requested
+
+
+def record_batch(db: Session, run_id: int, attempt: int, record: dict[str, Any], index: int) -> bool:
+    """Store one batch of this attempt (and beat the heart); False if the attempt lost the run."""
+    if not owns(db, run_id, attempt):
+        return False
+    emitted = datetime.fromtimestamp(float(record["t"]), tz=utcnow().tzinfo)
+    db.add(RunBatch(run_id=run_id, repetition=int(record["repetition"]), index=index,
+                    games=int(record["games"]), score=float(record["score"]), emitted_at=emitted,
+                    stored_at=utcnow()))
+    return True
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How an attempt ended, as the runner reports it."""
+
+    status: RunStatus
+    result: dict[str, Any] | None = None
+    error: dict[str, Any] | None = None
+    detail: str | None = None
+    sandbox: str | None = None
+
+
+def finish_run(db: Session, run_id: int, attempt: int, ending: Ending) -> bool:
+    """Store the attempt's ending; False if the attempt no longer owned the run."""
+    error = ending.error or {}
+    result = ending.result or {}
+    values: dict[str, Any] = {
+        "status": ending.status.value, "finished_at": utcnow(), "sandbox": ending.sandbox,
+        "result": ending.result, "error_kind": error.get("kind"), "error_message": error.get("message"),
+        "error_line": error.get("line"), "error_function": error.get("function"),
+        "error_detail": ending.detail, "average": finite(result.get("average")),
+        "asymptotic": finite(result.get("asymptotic")),
+    }
+    done = updated(db, update(Run).where(Run.id == run_id, Run.attempt == attempt,
+                                        Run.status == RunStatus.RUNNING).values(**values))
+    return done == 1
+
+
+def finite(value: object) -> float | None:
+    """A finite float, or None (a score of a run that has none)."""
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value)
+    return None
+
+
+def finish_evaluation_if_done(db: Session, evaluation_id: int) -> bool:
+    """Aggregate the evaluation once all its runs have finished; True if this call did it."""
+    evaluation = db.get(Evaluation, evaluation_id, populate_existing=True)
+    if evaluation is None or evaluation.status != EvaluationStatus.RUNNING:
+        return False
+    runs = db.scalars(select(Run).where(Run.evaluation_id == evaluation_id)
+                      .execution_options(populate_existing=True)).all()
+    if len(runs) < evaluation.repetitions or any(run.status not in FINISHED for run in runs):
+        return False
+    status, message = evaluation_status(runs)
+    result = {**(evaluation.result or {}), **aggregate(runs)}
+    done = updated(db, update(Evaluation).where(Evaluation.id == evaluation_id,
+                                               Evaluation.status == EvaluationStatus.RUNNING)
+                      .values(status=status.value, result=result, error_message=message,
+                              finished_at=utcnow()))
+    return done == 1
+
+
+def evaluation_status(runs: Sequence[Run]) -> tuple[EvaluationStatus, str | None]:
+    """Succeeded if every repetition did; else why not, with the first failure's reason."""
+    failed = [run for run in runs if run.status != RunStatus.SUCCEEDED]
+    if not failed:
+        return EvaluationStatus.SUCCEEDED, None
+    if all(run.status == RunStatus.CANCELLED for run in failed):
+        return EvaluationStatus.CANCELLED, f"{len(failed)} of {len(runs)} repetitions were cancelled"
+    first = min(failed, key=lambda run: run.repetition or 0)
+    return EvaluationStatus.FAILED, (f"{len(failed)} of {len(runs)} repetitions did not succeed; "
+                                     f"repetition {first.repetition}: {first.error_message}")
+
+
+def aggregate(runs: Sequence[Run]) -> dict[str, Any]:
+    """Mean and standard-error curves and scores over the succeeded repetitions."""
+    done = sorted((run for run in runs if run.status == RunStatus.SUCCEEDED and run.result),
+                  key=lambda run: run.repetition or 0)
+    if not done:
+        return {"repetitions_succeeded": 0}
+    curves = np.array([run.result["curves"][0] for run in done if run.result], dtype=float)
+    averages, finals = curves.mean(axis=1), curves[:, -1]
+    return {
+        "repetitions_succeeded": len(done),
+        "games": done[0].result["games"] if done[0].result else [],
+        "mean_curve": curves.mean(axis=0).tolist(),
+        "stderr_curve": standard_error(curves).tolist(),
+        "average": float(averages.mean()), "average_stderr": float(standard_error(averages)),
+        "asymptotic": float(finals.mean()), "asymptotic_stderr": float(standard_error(finals)),
+        "lower_is_better": bool(done[0].result.get("lower_is_better")) if done[0].result else False,
+    }
+
+
+def standard_error(values: np.ndarray) -> Any:
+    """Standard error of the mean along the first axis (0 for a single value)."""
+    if len(values) < 2:
+        return np.zeros(values.shape[1:]) if values.ndim > 1 else np.float64(0.0)
+    return values.std(axis=0, ddof=1) / math.sqrt(len(values))
+
+
+def sweep_stale_runs(db: Session, stale_after: float, max_attempts: int) -> list[int]:
+    """Running runs whose worker went silent: queued again (and sent), or failed at the last attempt."""
+    cutoff = utcnow() - timedelta(seconds=stale_after)
+    stale = db.scalars(select(Run).where(Run.status == RunStatus.RUNNING, Run.heartbeat_at < cutoff)
+                       .execution_options(populate_existing=True)).all()
+    requeued = []
+    for run in stale:
+        if run.attempt >= max_attempts:
+            fail_interrupted(db, run, run.attempt)
+            continue
+        back = updated(db, update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING,
+                                            Run.attempt == run.attempt)
+                          .values(status=RunStatus.QUEUED.value, queued_at=utcnow(), worker=None))
+        if back == 1:
+            enqueue_run(db, run)
+            requeued.append(run.id)
+    return requeued
+
+
+def resend_waiting_runs(db: Session, older_than: float) -> list[int]:
+    """Send again runs queued longer than ``older_than`` seconds: their message may have been lost
+    (a broker that keeps nothing on disk, restarted). A duplicate is harmless: claims are atomic."""
+    cutoff = utcnow() - timedelta(seconds=older_than)
+    waiting = db.scalars(select(Run).where(Run.status == RunStatus.QUEUED, Run.queued_at < cutoff)).all()
+    for run in waiting:
+        db.execute(update(Run).where(Run.id == run.id, Run.status == RunStatus.QUEUED)
+                   .values(queued_at=utcnow()))
+        enqueue_run(db, run)
+    return [run.id for run in waiting]

@@ -1,0 +1,180 @@
+"""Execute a run: claim it, start its sandbox child, store each batch as it arrives, finish it.
+
+Each batch is committed the moment the child emits it (the live curve reads the table); the
+run's heartbeat and cancel flag are checked four times a second, so a cancel kills the
+child at once and a worker that lost the run (a sweep gave it to another) stops writing.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import time
+import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import cache
+from typing import Any
+
+from celery.exceptions import SoftTimeLimitExceeded
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.core.config import Settings, get_settings
+from app.core.db import make_engine, make_session_factory
+from app.models.run import RunStatus
+from app.runs import service
+from app.runs.service import Claim, Ending
+from worker.sandbox.jail import Jail, find_jail
+from worker.sandbox.limits import Limits
+from worker.sandbox.supervisor import Outcome, internal_error, limit_error, run_sandboxed
+
+log = logging.getLogger("sasslab.runner")
+HEARTBEAT_SECONDS = 2.0
+
+
+@cache
+def sessions() -> sessionmaker[Session]:
+    """This process's session factory (made after the fork: connections are not shared)."""
+    return make_session_factory(make_engine(get_settings().effective_database_url))
+
+
+@contextmanager
+def transaction() -> Iterator[Session]:
+    """A session committed on success, rolled back on error."""
+    with sessions()() as db, db.begin():
+        yield db
+
+
+@cache
+def jail() -> Jail:
+    """The sandbox this worker runs children in (checked once per process)."""
+    return find_jail(get_settings().allow_unsandboxed)
+
+
+def worker_name() -> str:
+    """host:pid of this process."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def worker_alive(name: str) -> bool:
+    """Whether a worker process is alive; True when it is on another host (only its heartbeat tells)."""
+    host, _, pid = name.rpartition(":")
+    if host != socket.gethostname() or not pid.isdigit():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def execute_run(run_id: int, settings: Settings | None = None) -> str:
+    """Run ``run_id`` to its end if this worker can claim it; what happened, for the log."""
+    settings = settings or get_settings()
+    with transaction() as db:
+        claim = service.claim_run(db, run_id, worker_name(), settings.stale_after_seconds,
+                                  settings.max_attempts, worker_alive)
+    if claim is None:
+        return "skipped: finished, cancelled or running elsewhere"
+    try:
+        ending = ending_of(supervise(claim), jail().description)
+    except SoftTimeLimitExceeded:
+        ending = Ending(RunStatus.FAILED, error=limit_error("time_limit", "the run took too long"),
+                        detail="stopped at the Celery task's soft time limit")
+    except Exception:
+        ending = Ending(RunStatus.FAILED, error=internal_error(), detail=traceback.format_exc())
+    with transaction() as db:
+        stored = service.finish_run(db, run_id, claim.attempt, ending)
+        evaluation_id = evaluation_of(db, run_id)
+    if ending.detail:
+        log.error("run %s attempt %s: %s", run_id, claim.attempt, ending.detail)
+    if evaluation_id is not None:
+        with transaction() as db:
+            service.finish_evaluation_if_done(db, evaluation_id)
+    return f"{ending.status.value}" if stored else "lost: another attempt owns the run"
+
+
+def evaluation_of(db: Session, run_id: int) -> int | None:
+    """The evaluation a run belongs to, if any."""
+    from app.models import Run
+
+    run = db.get(Run, run_id)
+    return run.evaluation_id if run else None
+
+
+def supervise(claim: Claim) -> Outcome:
+    """Run the claimed request in the sandbox, storing batches and watching for a cancel."""
+    limits = Limits.from_dict(claim.limits)
+    store = BatchStore(claim)
+    return run_sandboxed(jail(), claim.request, limits, on_batch=store.add, should_cancel=store.should_stop)
+
+
+class BatchStore:
+    """Commits each batch as it arrives; tells the supervisor when to stop."""
+
+    def __init__(self, claim: Claim) -> None:
+        self.claim = claim
+        self.counts: dict[int, int] = {}
+        self.lost = False
+        self.last_beat = time.monotonic()
+
+    def add(self, record: dict[str, Any]) -> None:
+        repetition = int(record["repetition"])
+        index = self.counts.get(repetition, 0)
+        self.counts[repetition] = index + 1
+        with transaction() as db:
+            if not service.record_batch(db, self.claim.run_id, self.claim.attempt, record, index):
+                self.lost = True
+        self.last_beat = time.monotonic()
+
+    def should_stop(self) -> bool:
+        if self.lost:
+            return True
+        with transaction() as db:
+            if time.monotonic() - self.last_beat > HEARTBEAT_SECONDS:
+                self.last_beat = time.monotonic()
+                self.lost = not service.owns(db, self.claim.run_id, self.claim.attempt)
+            else:
+                self.lost = service.cancel_requested(db, self.claim.run_id, self.claim.attempt)
+        return self.lost
+
+
+def ending_of(outcome: Outcome, sandbox: str) -> Ending:
+    """The run's stored ending from the sandbox's outcome."""
+    result = dict(outcome.result) if outcome.result else None
+    if result is not None:
+        result.pop("type", None)
+        result.pop("error", None)
+        result["output"] = outcome.output
+        result["usage"] = {"cpu_seconds": round(outcome.cpu_seconds, 3),
+                           "wall_seconds": round(outcome.wall_seconds, 3),
+                           "max_rss_mb": round(outcome.max_rss_mb, 1)}
+    return Ending(RunStatus(outcome.status), result, outcome.error, outcome.detail, sandbox)
+
+
+def sweep(settings: Settings | None = None) -> tuple[list[int], list[int]]:
+    """One pass of the stale-run sweep: (runs queued again, runs sent again)."""
+    settings = settings or get_settings()
+    with transaction() as db:
+        requeued = service.sweep_stale_runs(db, settings.stale_after_seconds, settings.max_attempts)
+    with transaction() as db:
+        resent = service.resend_waiting_runs(db, settings.requeue_queued_after_seconds)
+    return requeued, resent
+
+
+def fan_out(evaluation_id: int) -> list[int]:
+    """Make and send an evaluation's repetition runs."""
+    with transaction() as db:
+        return service.fan_out(db, evaluation_id)
+
+
+def forget_connections() -> None:
+    """Drop this process's database connections (after a fork)."""
+    if sessions.cache_info().currsize:
+        engine = sessions().kw["bind"]
+        engine.dispose(close=False)
+    sessions.cache_clear()
+
