@@ -170,14 +170,16 @@ def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_att
         if run.attempt >= max_attempts:
             fail_interrupted(db, run, run.attempt)
             return None
-    took = updated(db, update(Run).where(Run.id == run_id, Run.status == run.status,
-                                        Run.attempt == run.attempt, Run.cancel_requested.is_(False))
-                      .values(status=RunStatus.RUNNING.value, attempt=run.attempt + 1, worker=worker,
+    # The UPDATE also refreshes ``run`` in the session: read what it needs first.
+    seen, attempt, request, limits = run.status, run.attempt + 1, run.request, run.limits
+    took = updated(db, update(Run).where(Run.id == run_id, Run.status == seen,
+                                        Run.attempt == attempt - 1, Run.cancel_requested.is_(False))
+                      .values(status=RunStatus.RUNNING.value, attempt=attempt, worker=worker,
                               started_at=now, heartbeat_at=now))
     if took != 1:
         return None
     db.execute(delete(RunBatch).where(RunBatch.run_id == run_id))
-    return Claim(run_id, run.attempt + 1, run.request, run.limits)
+    return Claim(run_id, attempt, request, limits)
 
 
 def abandoned(run: Run, now: datetime, stale_after: float, worker_alive: Callable[[str], bool]) -> bool:
