@@ -25,15 +25,17 @@ def broker_options(settings: Settings) -> dict[str, Any]:
     if settings.redis_url:
         return {"broker_url": settings.redis_url,
                 "broker_transport_options": {"visibility_timeout": VISIBILITY_TIMEOUT}}
-    folder = embedded_broker_folder(settings.broker_dir)
+    messages = embedded_broker_folder(settings.broker_dir, "messages")
+    control = embedded_broker_folder(settings.broker_dir, "control")
     return {"broker_url": "filesystem://",
-            "broker_transport_options": {"data_folder_in": str(folder), "data_folder_out": str(folder),
-                                         "store_processed": False, "polling_interval": 0.1}}
+            "broker_transport_options": {"data_folder_in": str(messages), "data_folder_out": str(messages),
+                                         "control_folder": str(control), "store_processed": False,
+                                         "polling_interval": 0.1}}
 
 
-def embedded_broker_folder(base: Path) -> Path:
-    """The embedded broker's message folder, made if missing."""
-    folder = base / "messages"
+def embedded_broker_folder(base: Path, name: str) -> Path:
+    """One of the embedded broker's folders, made if missing."""
+    folder = base / name
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
