@@ -26,11 +26,13 @@ _stop_sweeping = threading.Event()
 
 
 @worker_process_init.connect
-def _fresh_connections(**_: Any) -> None:
-    """A forked pool process must not reuse its parent's database connections."""
-    from worker.runner import forget_connections
+def _prepare_pool_process(**_: Any) -> None:
+    """Fresh database connections (not the parent's), and a sandbox child ready for the first run."""
+    from worker.runner import forget_connections, keep_spare
+    from worker.sandbox.limits import limits_for
 
     forget_connections()
+    keep_spare(limits_for("default", "default").tmp_mb)
 
 
 @worker_ready.connect

@@ -27,7 +27,7 @@ from app.runs import service
 from app.runs.service import Claim, Ending
 from worker.sandbox.jail import Jail, find_jail
 from worker.sandbox.limits import Limits
-from worker.sandbox.supervisor import Outcome, internal_error, limit_error, run_sandboxed
+from worker.sandbox.supervisor import Child, Outcome, internal_error, limit_error, run_sandboxed
 
 log = logging.getLogger("sasslab.runner")
 HEARTBEAT_SECONDS = 2.0
@@ -105,11 +105,28 @@ def evaluation_of(db: Session, run_id: int) -> int | None:
     return run.evaluation_id if run else None
 
 
+_spare: list[Child] = []
+"""The child waiting for this process's next run (started as the last run ended)."""
+
+
 def supervise(claim: Claim) -> Outcome:
     """Run the claimed request in the sandbox, storing batches and watching for a cancel."""
     limits = Limits.from_dict(claim.limits)
     store = BatchStore(claim)
-    return run_sandboxed(jail(), claim.request, limits, on_batch=store.add, should_cancel=store.should_stop)
+    spare = _spare.pop() if _spare else None
+    try:
+        return run_sandboxed(jail(), claim.request, limits, on_batch=store.add,
+                             should_cancel=store.should_stop, child=spare)
+    finally:
+        keep_spare(limits.tmp_mb)
+
+
+def keep_spare(tmp_mb: int) -> None:
+    """Start the child for the next run now, so its start-up is not on anyone's clock."""
+    try:
+        _spare.append(Child(jail(), tmp_mb, spare=True))
+    except OSError:
+        log.exception("could not start a spare sandbox child")
 
 
 class BatchStore:

@@ -1,8 +1,9 @@
 """The sandbox child: reads one job from stdin, runs it, writes JSON lines to the result fd.
 
-It runs inside the jail as ``python -I -S -B -c BOOT``: trusted until it loads the
-participant's file, so it first sets its own resource limits and signal handlers, then
-installs the guard, then runs the request. It imports only the standard library and the
+It runs inside the jail as ``python -I -S -B -c BOOT``, and is trusted until it loads the
+participant's file: it loads the engine (a spare child also warms it up) before its job
+comes, then sets the job's resource limits and signal handlers, installs the guard, and
+only then runs the request. It imports only the standard library and the
 engine (``app.rl``): the jail holds nothing else.
 """
 
@@ -98,7 +99,7 @@ def memory_result(record: dict[str, Any], limits: Limits) -> dict[str, Any]:
 
 def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
     """Run the job's request, sending each record as it comes."""
-    from app.rl.runs import RunRequest, stream  # after the limits: the engine is big
+    from app.rl.runs import RunRequest, stream
 
     request = RunRequest.from_dict(job["request"])
     watch = guard.install(PARTICIPANT_FILE, read_roots(), os.getcwd())
@@ -120,8 +121,14 @@ def forbidden_result(record: dict[str, Any], refusal: tuple[str, int | None, str
     return {**record, "error": error}
 
 
-def main() -> None:
-    """The child's entry point (see the module docstring)."""
+def main(spare: bool = False) -> None:
+    """The child's entry point (see the module docstring); a spare warms up first."""
+    import app.rl.runs  # noqa: F401 - the engine loads before the job comes
+
+    if spare:
+        from app.rl.warmup import warm_all
+
+        warm_all()
     job = json.loads(sys.stdin.buffer.read(MAX_JOB_BYTES))
     limits = Limits.from_dict(job["limits"])
     apply_limits(limits)

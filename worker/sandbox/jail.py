@@ -18,14 +18,15 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from worker.sandbox.limits import Limits
-
 PROJECT = Path(__file__).resolve().parents[2]
 CODE = ("app/__init__.py", "app/rl", "worker/__init__.py", "worker/sandbox")
 """The project's files the child needs, bound at the same paths (numba's cache keys on them)."""
 SYSTEM = ("/usr", "/bin", "/lib", "/lib64", "/sbin")
+SETPRIV = "/usr/bin/setpriv"
+SANDBOX_UID_BASE, SANDBOX_UIDS = 100_000, 60_000
+"""As root, children run as uid BASE + (worker pid mod UIDS): users of their own."""
 THREADS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
-BOOT = "import sys; sys.path[:0] = sys.argv[1:]; from worker.sandbox.child import main; main()"
+BOOT = "import sys; sys.path[:0] = sys.argv[1:]; from worker.sandbox.child import main; main({spare})"
 UNSANDBOXED_SETTING = "SASSLAB_DEV_ALLOW_UNSANDBOXED"
 DEGRADED = f"none: no bubblewrap, allowed by {UNSANDBOXED_SETTING} (development only)"
 
@@ -45,12 +46,18 @@ class Jail:
         """What each run records about how it ran."""
         return f"bubblewrap {bubblewrap_version(self.bwrap)}" if self.bwrap else DEGRADED
 
-    def command(self, limits: Limits, temp_dir: str) -> list[str]:
-        """The child's command line; in development mode ``temp_dir`` is its working folder."""
-        child = [sys.executable, "-I", "-S", "-B", "-c", BOOT, str(PROJECT), *site_packages()]
+    def command(self, tmp_mb: int, temp_dir: str, spare: bool = False) -> list[str]:
+        """The child's command line (``spare``: warm up before reading the job).
+
+        In development mode ``temp_dir`` is the child's working folder; in the jail its /tmp
+        is a fresh tmpfs of ``tmp_mb``.
+        """
+        boot = BOOT.format(spare=spare)
+        child = [sys.executable, "-I", "-S", "-B", "-c", boot, str(PROJECT), *site_packages()]
         if self.bwrap is None:
             return child
-        return [self.bwrap, *namespace_args(), *mount_args(limits), *env_args(), "--", *child]
+        return [self.bwrap, *namespace_args(), *mount_args(tmp_mb), *env_args(), "--",
+                *user_args(), *child]
 
     def environment(self) -> dict[str, str]:
         """The environment the command starts with: nothing of the worker's."""
@@ -75,12 +82,37 @@ def numba_cache_base() -> Path:
     return cache_dir().parent
 
 
+def privileged() -> bool:
+    """Whether the worker runs as root (bubblewrap then makes no user namespace)."""
+    return os.geteuid() == 0
+
+
 def namespace_args() -> list[str]:
-    return ["--unshare-all", "--die-with-parent", "--new-session", "--cap-drop", "ALL",
-            "--uid", "65534", "--gid", "65534", "--hostname", "sandbox"]
+    """New namespaces, no capabilities (as root: only those setpriv needs to drop to a user)."""
+    common = ["--die-with-parent", "--new-session", "--hostname", "sandbox", "--cap-drop", "ALL"]
+    if not privileged():
+        return [*common, "--unshare-all", "--uid", "65534", "--gid", "65534"]
+    return [*common, "--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts",
+            "--unshare-cgroup-try", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
+            "--cap-add", "CAP_SETPCAP"]
 
 
-def mount_args(limits: Limits) -> list[str]:
+def user_args() -> list[str]:
+    """As root, the child drops to a user of its own before Python starts.
+
+    The kernel never applies the process-count limit to root, and a user namespace made by
+    root maps the child to root: a fork bomb would reach the host's process table. A
+    non-root uid per worker process (it needs no account) gets the limit, and a bomb in one
+    worker's jail cannot use up another's processes.
+    """
+    if not privileged():
+        return []
+    uid = str(SANDBOX_UID_BASE + os.getpid() % SANDBOX_UIDS)
+    return [SETPRIV, "--reuid", uid, "--regid", uid, "--clear-groups", "--inh-caps=-all",
+            "--bounding-set=-all", "--no-new-privs", "--"]
+
+
+def mount_args(tmp_mb: int) -> list[str]:
     """Read-only system, Python, engine and cache; a private /tmp of ``tmp_mb``."""
     args: list[str] = []
     for path in SYSTEM:
@@ -89,14 +121,22 @@ def mount_args(limits: Limits) -> list[str]:
         elif os.path.isdir(path):
             args += ["--ro-bind", path, path]
     args += ["--ro-bind-try", "/etc/ld.so.cache", "/etc/ld.so.cache"]
-    for path in python_roots() + [str(PROJECT / part) for part in CODE]:
-        args += ["--ro-bind", path, path]
     cache = numba_cache_base()
-    if cache.is_dir():
-        args += ["--ro-bind", str(cache), str(cache)]
-    args += ["--proc", "/proc", "--dev", "/dev", "--size", str(limits.tmp_mb << 20),
+    binds = python_roots() + [str(PROJECT / part) for part in CODE] + ([str(cache)] if cache.is_dir() else [])
+    for folder in ancestors(binds):
+        # Made traversable for the child's user (the host's /root, say, is not).
+        args += ["--perms", "0755", "--dir", folder]
+    for path in binds:
+        args += ["--ro-bind", path, path]
+    args += ["--proc", "/proc", "--dev", "/dev", "--perms", "1777", "--size", str(tmp_mb << 20),
              "--tmpfs", "/tmp", "--chdir", "/tmp", "--remount-ro", "/"]
     return args
+
+
+def ancestors(paths: list[str]) -> list[str]:
+    """The folders above ``paths`` that the jail must make, outermost first (not the system's)."""
+    found = {str(parent) for path in paths for parent in Path(path).parents}
+    return sorted(folder for folder in found - {"/"} if not folder.startswith(SYSTEM))
 
 
 def python_roots() -> list[str]:
@@ -121,7 +161,9 @@ def bubblewrap_version(bwrap: str) -> str:
 
 def bubblewrap_works(bwrap: str) -> str | None:
     """None if bubblewrap can make its namespaces here, else why not."""
-    probe = [bwrap, *namespace_args(), "--ro-bind", "/", "/", "--", "/bin/true"]
+    if privileged() and not os.path.exists(SETPRIV):
+        return f"{SETPRIV} (util-linux) is missing: as root the sandbox needs it to drop to a user"
+    probe = [bwrap, *namespace_args(), "--ro-bind", "/", "/", "--", *user_args(), "/bin/true"]
     try:
         done = subprocess.run(probe, capture_output=True, text=True, timeout=30, check=False)
     except (OSError, subprocess.TimeoutExpired) as error:

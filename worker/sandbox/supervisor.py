@@ -59,13 +59,62 @@ def check_for(request: dict[str, Any]) -> StreamCheck:
                        procedure.batch_games, request.get("first_repetition", 0))
 
 
+class Child:
+    """A jailed child started before its job, so that it loads the engine while nobody waits.
+
+    ``spare=True`` also warms the compile cache's kernels before it reads its job: a worker
+    keeps one such child ready for its next run. Each child runs one job, then is gone.
+    """
+
+    def __init__(self, jail: Jail, tmp_mb: int, spare: bool = False) -> None:
+        self.jail, self.tmp_mb = jail, tmp_mb
+        self.folder = tempfile.TemporaryDirectory(prefix="sasslab-run-")
+        self.result_r, result_w = os.pipe()
+        try:
+            self.process = subprocess.Popen(
+                jail.command(tmp_mb, self.folder.name, spare), stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=jail.environment(),
+                cwd=self.folder.name, pass_fds=(result_w,), start_new_session=True)
+        except BaseException:
+            os.close(self.result_r)
+            raise
+        finally:
+            os.close(result_w)
+        self.result_fd = result_w
+        """The result pipe's descriptor number in the child (the same number as here)."""
+
+    def fits(self, jail: Jail, limits: Limits) -> bool:
+        """Whether this child can run a job of ``jail`` within ``limits`` (and still lives)."""
+        return self.jail == jail and self.tmp_mb == limits.tmp_mb and self.process.poll() is None
+
+    def send(self, request: dict[str, Any], limits: Limits) -> None:
+        """Hand the child its one job."""
+        assert self.process.stdin is not None
+        job = {"request": request, "limits": limits.as_dict(), "result_fd": self.result_fd}
+        with contextlib.suppress(BrokenPipeError):
+            self.process.stdin.write(json.dumps(job).encode())
+            self.process.stdin.close()
+
+    def close(self) -> None:
+        """Kill the child if it still runs; free its pipes and its folder."""
+        kill(self.process)
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            if stream is not None:
+                with contextlib.suppress(OSError):
+                    stream.close()
+        with contextlib.suppress(OSError):
+            os.close(self.result_r)
+        self.folder.cleanup()
+
+
 class Supervision:
     """One child's life: its pipes, its deadline and what it has said so far."""
 
-    def __init__(self, jail: Jail, request: dict[str, Any], limits: Limits,
+    def __init__(self, child: Child, request: dict[str, Any], limits: Limits,
                  on_batch: Callable[[dict[str, Any]], None],
                  should_cancel: Callable[[], bool] | None) -> None:
-        self.jail, self.request, self.limits = jail, request, limits
+        self.child, self.request, self.limits = child, request, limits
         self.on_batch, self.should_cancel = on_batch, should_cancel
         self.stream = check_for(request)
         self.output = bytearray()
@@ -76,41 +125,18 @@ class Supervision:
 
     def run(self) -> Outcome:
         started = time.monotonic()
-        with tempfile.TemporaryDirectory(prefix="sasslab-run-") as temp_dir:
-            child, result_r = self._spawn(temp_dir)
-            try:
-                usage = self._pump(child, result_r, started)
-            except BaseException:  # a task time limit or shutdown: the child goes too
-                kill(child)
-                child.wait()
-                raise
-        outcome = self._outcome(usage[0])
+        try:
+            self.child.send(self.request, self.limits)
+            status, usage = self._pump(self.child.process, self.child.result_r, started)
+        finally:  # a task time limit or a shutdown takes the child with it
+            self.child.close()
+        outcome = self._outcome(status)
         outcome.wall_seconds = time.monotonic() - started
-        outcome.cpu_seconds = usage[1].ru_utime + usage[1].ru_stime
-        outcome.max_rss_mb = usage[1].ru_maxrss / 1024
+        outcome.cpu_seconds = usage.ru_utime + usage.ru_stime
+        outcome.max_rss_mb = usage.ru_maxrss / 1024
         outcome.output = self.output[: self.limits.output_kb << 10].decode(errors="replace")
         outcome.batches = self.stream.batches
         return outcome
-
-    def _spawn(self, temp_dir: str) -> tuple[subprocess.Popen[bytes], int]:
-        result_r, result_w = os.pipe()
-        try:
-            child = subprocess.Popen(
-                self.jail.command(self.limits, temp_dir), stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.jail.environment(),
-                cwd=temp_dir, pass_fds=(result_w,), start_new_session=True)
-        finally:
-            os.close(result_w)
-        assert child.stdin is not None
-        job = json.dumps({"request": self.request, "limits": self.limits.as_dict(),
-                          "result_fd": result_w}).encode()
-        try:
-            child.stdin.write(job)
-            child.stdin.close()
-        except BrokenPipeError:
-            pass
-        return child, result_r
-
     def _pump(self, child: subprocess.Popen[bytes], result_r: int,
               started: float) -> tuple[int, Any]:
         """Read both channels until the child is gone; its wait status and resource usage."""
@@ -136,11 +162,10 @@ class Supervision:
                     break
         finally:
             selector.close()
-            os.close(result_r)
-            child.stdout.close()
-        kill(child) if self.stopped else None
+        if self.stopped:
+            kill(child)
         _, status, usage = os.wait4(child.pid, 0)
-        child.returncode = status
+        child.returncode = os.waitstatus_to_exitcode(status)
         return status, usage
 
     def _read(self, selector: selectors.BaseSelector, fd: int, channel: str) -> None:
@@ -254,6 +279,14 @@ def violation_error() -> dict[str, Any]:
 
 def run_sandboxed(jail: Jail, request: dict[str, Any], limits: Limits,
                   on_batch: Callable[[dict[str, Any]], None] | None = None,
-                  should_cancel: Callable[[], bool] | None = None) -> Outcome:
-    """Run ``request`` (a RunRequest as plain data) in a jailed child within ``limits``."""
-    return Supervision(jail, request, limits, on_batch or (lambda _: None), should_cancel).run()
+                  should_cancel: Callable[[], bool] | None = None,
+                  child: Child | None = None) -> Outcome:
+    """Run ``request`` (a RunRequest as plain data) in a jailed child within ``limits``.
+
+    ``child``, a child started earlier, is used if it fits; else (or if it died) a new one.
+    """
+    if child is not None and not child.fits(jail, limits):
+        child.close()
+        child = None
+    child = child or Child(jail, limits.tmp_mb)
+    return Supervision(child, request, limits, on_batch or (lambda _: None), should_cancel).run()
