@@ -3,7 +3,9 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench baselines warm clean
+TEST_POSTGRES ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
+
+.PHONY: run test sandbox bench baselines warm clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -12,14 +14,30 @@ $(STAMP): pyproject.toml
 	$(VENV)/bin/sasslab warm
 	touch $(STAMP)
 
-run: $(STAMP)
+run: $(STAMP) sandbox
+	$(VENV)/bin/sasslab warm
 	$(VENV)/bin/sasslab train soccer QS --agent study_assets/reference/soccer/qs_shift_mirror.py
 
-test: $(STAMP)
-	$(VENV)/bin/ruff check app worker benchmarks tests
+# Participant code runs in bubblewrap; as root on Debian or Ubuntu it is installed here.
+sandbox:
+	@command -v bwrap >/dev/null || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq && apt-get install -y -qq bubblewrap util-linux >/dev/null; \
+	  else echo "bubblewrap is missing: apt-get install bubblewrap (participant code needs it)" >&2; fi; }
+
+# The whole suite on SQLite, then the database tests again on PostgreSQL (TEST_POSTGRES);
+# SASSLAB_REQUIRE_POSTGRES=1 makes a missing server an error rather than a skip.
+test: $(STAMP) sandbox
+	$(VENV)/bin/ruff check app worker benchmarks tests migrations
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports
+	$(VENV)/bin/sasslab warm  # sandboxed children read the compile cache, never write it
 	$(VENV)/bin/pytest
+	@if $(PY) -c "import sqlalchemy as s; s.create_engine('$(TEST_POSTGRES)').connect().close()" 2>/dev/null; then \
+	  echo "database tests on PostgreSQL"; \
+	  SASSLAB_TEST_DATABASE_URL=$(TEST_POSTGRES) $(VENV)/bin/pytest -m db; \
+	elif [ -n "$$SASSLAB_REQUIRE_POSTGRES" ]; then echo "PostgreSQL at $(TEST_POSTGRES) is not reachable" >&2; exit 1; \
+	else echo "PostgreSQL not reachable at $(TEST_POSTGRES): database tests ran on SQLite only"; fi
 
 bench: $(STAMP)
 	$(VENV)/bin/sasslab bench
