@@ -1,6 +1,25 @@
-"""Configuration shared by every test package."""
+"""Configuration shared by every test package, and their databases.
+
+Databases are SQLite files by default, PostgreSQL when SASSLAB_TEST_DATABASE_URL names a server.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 import pytest
+from sqlalchemy import Engine, create_engine
+from sqlalchemy.engine import URL, make_url
+from sqlalchemy.orm import Session
+
+from app.core.db import make_engine, make_session_factory, upgrade
+from app.models import Base
+
+TEST_DATABASE_URL_ENV = "SASSLAB_TEST_DATABASE_URL"
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -8,3 +27,72 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "db: touches a database (SQLite in tmp_path, or SASSLAB_TEST_DATABASE_URL when set)"
     )
+    config.addinivalue_line(
+        "markers", "sandbox: runs participant code in the real bubblewrap jail (skipped without bwrap)"
+    )
+
+
+@contextmanager
+def temporary_postgres_database(server: URL) -> Iterator[str]:
+    """A new, uniquely named database on the server, dropped afterwards."""
+    # Created through the maintenance database, so each session starts from nothing and
+    # parallel or interrupted sessions never see each other's tables.
+    name = f"sasslab_test_{uuid.uuid4().hex[:12]}"
+    admin = create_engine(server.set(database="postgres"), isolation_level="AUTOCOMMIT")
+    try:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'CREATE DATABASE "{name}"')
+        yield server.set(database=name).render_as_string(hide_password=False)
+    finally:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        admin.dispose()
+
+
+@contextmanager
+def temporary_database(directory: Path) -> Iterator[str]:
+    """The URL of an empty database: on the configured PostgreSQL server, else an SQLite file."""
+    server = os.environ.get(TEST_DATABASE_URL_ENV)
+    if not server:
+        yield f"sqlite:///{directory / 'sasslab.db'}"
+        return
+    with temporary_postgres_database(make_url(server)) as url:
+        yield url
+
+
+@pytest.fixture
+def database_url(tmp_path: Path) -> Iterator[str]:
+    """An empty, unmigrated database of its own for one test."""
+    with temporary_database(tmp_path) as url:
+        yield url
+
+
+@pytest.fixture(scope="session")
+def migrated_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A database migrated to head, once per test session."""
+    with temporary_database(tmp_path_factory.mktemp("db")) as url:
+        upgrade(url)
+        yield url
+
+
+@pytest.fixture(scope="session")
+def engine(migrated_url: str) -> Iterator[Engine]:
+    """The engine on the migrated database."""
+    engine = make_engine(migrated_url)
+    yield engine
+    engine.dispose()
+
+
+@pytest.fixture
+def db(engine: Engine) -> Iterator[Session]:
+    """A session on the migrated database, which is emptied again after the test."""
+    # Emptying rather than rolling back lets a test commit, as the worker and web edges do.
+    session = make_session_factory(engine)()
+    try:
+        yield session
+    finally:
+        session.rollback()
+        session.close()
+        with engine.begin() as connection:
+            for table in reversed(Base.metadata.sorted_tables):
+                connection.execute(table.delete())

@@ -33,6 +33,7 @@ ACTIVE = (RunStatus.QUEUED, RunStatus.RUNNING)
 TASK_MARGIN_SECONDS = 120.0
 """Celery's soft time limit is the sandbox's wall limit plus this; its hard limit 60 s more."""
 INTERRUPTED = "the run was interrupted by a worker failure; the researcher has been notified"
+CANCELLED = "the run was cancelled"
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ def request_cancel(db: Session, run_id: int) -> None:
     now = utcnow()
     db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.QUEUED)
                .values(status=RunStatus.CANCELLED.value, cancel_requested=True, finished_at=now,
-                       error_kind="cancelled", error_message="the run was cancelled"))
+                       error_kind="cancelled", error_message=CANCELLED))
     db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.RUNNING)
                .values(cancel_requested=True))
 
@@ -158,18 +159,22 @@ def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_att
 
     A run left running by a dead worker (stale heartbeat, or a dead process on this host) is
     taken over and its batches cleared, unless it has had ``max_attempts`` already: then it
-    fails with a reason.
+    fails with a reason. One whose cancel no live worker will act on is cancelled.
     """
     run = db.get(Run, run_id, populate_existing=True)
     if run is None or run.status in FINISHED:
         return None
     now = utcnow()
-    if run.status == RunStatus.RUNNING:
-        if not abandoned(run, now, stale_after, worker_alive):
-            return None  # a duplicate delivery of a run that is alive elsewhere
-        if run.attempt >= max_attempts:
-            fail_interrupted(db, run, run.attempt)
-            return None
+    if run.status == RunStatus.RUNNING and not abandoned(run, now, stale_after, worker_alive):
+        return None  # a duplicate delivery of a run that is alive elsewhere
+    if run.cancel_requested:
+        # Its worker died before acting on the cancel (or a sweep queued it again): the UPDATE
+        # below refuses cancel-requested runs, so without this it would stay active for good.
+        finish_cancelled(db, run)
+        return None
+    if run.status == RunStatus.RUNNING and run.attempt >= max_attempts:
+        fail_interrupted(db, run, run.attempt)
+        return None
     # The UPDATE also refreshes ``run`` in the session: read what it needs first.
     seen, attempt, request, limits = run.status, run.attempt + 1, run.request, run.limits
     took = updated(db, update(Run).where(Run.id == run_id, Run.status == seen,
@@ -191,10 +196,30 @@ def abandoned(run: Run, now: datetime, stale_after: float, worker_alive: Callabl
 
 def fail_interrupted(db: Session, run: Run, attempt: int) -> None:
     """Fail a run whose every attempt was lost with its worker."""
-    db.execute(update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING, Run.attempt == attempt)
-               .values(status=RunStatus.FAILED.value, finished_at=utcnow(), error_kind="internal",
-                       error_message=INTERRUPTED,
-                       error_detail=f"worker {run.worker} stopped; {attempt} of {attempt} attempts lost"))
+    evaluation_id = run.evaluation_id
+    detail = f"worker {run.worker} stopped; {attempt} of {attempt} attempts lost"
+    done = updated(db, update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING,
+                                        Run.attempt == attempt)
+                      .values(status=RunStatus.FAILED.value, finished_at=utcnow(), error_kind="internal",
+                              error_message=INTERRUPTED, error_detail=detail))
+    ended(db, done, evaluation_id)
+
+
+def finish_cancelled(db: Session, run: Run) -> None:
+    """End a cancel-requested run that no live worker holds."""
+    evaluation_id = run.evaluation_id
+    done = updated(db, update(Run).where(Run.id == run.id, Run.status == run.status,
+                                        Run.attempt == run.attempt)
+                      .values(status=RunStatus.CANCELLED.value, finished_at=utcnow(), error_kind="cancelled",
+                              error_message=CANCELLED))
+    ended(db, done, evaluation_id)
+
+
+def ended(db: Session, done: int, evaluation_id: int | None) -> None:
+    """After a run was ended here rather than by its worker's runner (which finishes the evaluation
+    itself): finish its evaluation if it was the last, or the evaluation would stay running for good."""
+    if done == 1 and evaluation_id is not None:
+        finish_evaluation_if_done(db, evaluation_id)
 
 
 def owns(db: Session, run_id: int, attempt: int) -> bool:
@@ -240,14 +265,27 @@ def finish_run(db: Session, run_id: int, attempt: int, ending: Ending) -> bool:
     result = ending.result or {}
     values: dict[str, Any] = {
         "status": ending.status.value, "finished_at": utcnow(), "sandbox": ending.sandbox,
-        "result": ending.result, "error_kind": error.get("kind"), "error_message": error.get("message"),
-        "error_line": error.get("line"), "error_function": error.get("function"),
+        "result": json_safe(ending.result), "error_kind": error.get("kind"),
+        "error_message": error.get("message"), "error_line": error.get("line"),
+        "error_function": error.get("function"),
         "error_detail": ending.detail, "average": finite(result.get("average")),
         "asymptotic": finite(result.get("asymptotic")),
     }
     done = updated(db, update(Run).where(Run.id == run_id, Run.attempt == attempt,
                                         Run.status == RunStatus.RUNNING).values(**values))
     return done == 1
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every NaN or infinity replaced by None: they are not JSON, and PostgreSQL's
+    jsonb refuses the whole row (the engine scores a run with no points NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(item) for item in value]
+    return value
 
 
 def finite(value: object) -> float | None:
@@ -282,7 +320,9 @@ def evaluation_status(runs: Sequence[Run]) -> tuple[EvaluationStatus, str | None
         return EvaluationStatus.SUCCEEDED, None
     if all(run.status == RunStatus.CANCELLED for run in failed):
         return EvaluationStatus.CANCELLED, f"{len(failed)} of {len(runs)} repetitions were cancelled"
-    first = min(failed, key=lambda run: run.repetition or 0)
+    # The status is failed because of a failed repetition: name it, not an earlier cancelled one.
+    first = min((run for run in failed if run.status == RunStatus.FAILED),
+                key=lambda run: run.repetition or 0)
     return EvaluationStatus.FAILED, (f"{len(failed)} of {len(runs)} repetitions did not succeed; "
                                      f"repetition {first.repetition}: {first.error_message}")
 
