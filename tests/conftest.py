@@ -30,6 +30,9 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "sandbox: runs participant code in the real bubblewrap jail (skipped without bwrap)"
     )
+    config.addinivalue_line(
+        "markers", "integration: starts real worker processes, brokers (embedded and Redis) and databases"
+    )
 
 
 @contextmanager

@@ -360,6 +360,9 @@ def sweep_stale_runs(db: Session, stale_after: float, max_attempts: int) -> list
                        .execution_options(populate_existing=True)).all()
     requeued = []
     for run in stale:
+        if run.cancel_requested:
+            finish_cancelled(db, run)  # it was to stop anyway
+            continue
         if run.attempt >= max_attempts:
             fail_interrupted(db, run, run.attempt)
             continue
