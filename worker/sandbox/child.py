@@ -2,9 +2,9 @@
 
 It runs inside the jail as ``python -I -S -B -c BOOT``, and is trusted until it loads the
 participant's file: it loads the engine (a spare child also warms it up) before its job
-comes, then sets the job's resource limits and signal handlers, installs the guard, and
-only then runs the request. It imports only the standard library and the
-engine (``app.rl``): the jail holds nothing else.
+comes, then sets the job's resource limits and signal handlers, installs the seccomp
+filter and the guard, and only then runs the request. It imports only the standard
+library and the engine (``app.rl``): the jail holds nothing else.
 """
 
 from __future__ import annotations
@@ -16,10 +16,11 @@ import signal
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from types import FrameType
 from typing import Any, BinaryIO
 
-from worker.sandbox import guard
+from worker.sandbox import guard, seccomp
 from worker.sandbox.limits import Limits
 from worker.sandbox.protocol import encode
 
@@ -29,13 +30,14 @@ MB = 1 << 20
 
 
 class Channel:
-    """The result channel: one JSON line per record, written at once."""
+    """The result channel: one JSON line per record, with the run's key, written at once."""
 
-    def __init__(self, stream: BinaryIO) -> None:
+    def __init__(self, stream: BinaryIO, key: str) -> None:
         self.stream = stream
+        self.key = key
 
     def send(self, record: dict[str, Any]) -> None:
-        self.stream.write(encode(record))
+        self.stream.write(encode(record, self.key))
         self.stream.flush()
 
 
@@ -102,7 +104,9 @@ def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
     from app.rl.runs import RunRequest, stream
 
     request = RunRequest.from_dict(job["request"])
-    watch = guard.install(PARTICIPANT_FILE, read_roots(), os.getcwd())
+    if sys.platform == "linux":  # the jail is Linux's; elsewhere this is the development mode
+        seccomp.forbid_processes()
+    watch = guard.install(PARTICIPANT_FILE, read_roots(), os.getcwd(), stop_forbidden(channel))
     for record in stream(request, filename=PARTICIPANT_FILE):
         if record["type"] == "batch":
             record["t"] = time.time()
@@ -111,6 +115,18 @@ def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
         elif (record.get("error") or {}).get("kind") == "memory_limit":
             record = memory_result(record, limits)
         channel.send(record)
+
+
+def stop_forbidden(channel: Channel) -> Callable[[guard.Refusal], None]:
+    """What ends the run at a refusal in a participant's thread: report it, and exit."""
+
+    def stop(refusal: guard.Refusal) -> None:
+        what, line, function = refusal
+        channel.send({"type": "limit", "kind": "forbidden", "message": f"the sandbox does not allow {what}",
+                      "line": line, "function": function})
+        os._exit(3)
+
+    return stop
 
 
 def forbidden_result(record: dict[str, Any], refusal: tuple[str, int | None, str | None]) -> dict[str, Any]:
@@ -132,7 +148,7 @@ def main(spare: bool = False) -> None:
     job = json.loads(sys.stdin.buffer.read(MAX_JOB_BYTES))
     limits = Limits.from_dict(job["limits"])
     apply_limits(limits)
-    channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0))
+    channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0), str(job["key"]))
     install_limit_handlers(channel, limits)
     try:
         run(job, channel, limits)

@@ -6,10 +6,11 @@ none) are checked: process, signal, network, ctypes, introspection and file-syst
 operations are refused, and so is opening any file outside the private temporary directory
 except for reading the installed Python and the engine (imports). The refusal is a
 ``ForbiddenOperation`` at the participant's line, and it is remembered: catching it does
-not hide it.
+not hide it. A refusal in a thread of the participant's ends the run at once (``stop``):
+nobody would see its exception, and a thread per call would flood the output with them.
 
 This is the friendly first layer; the jail (namespaces, a read-only system, no network,
-resource limits) holds even where it is bypassed.
+resource limits, the seccomp filter) holds even where it is bypassed.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 import os
 import sys
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from types import FrameType
 from typing import Any
 
@@ -39,6 +40,7 @@ REFUSED = {
     "socket.getaddrinfo": "looking up a network address",
     "socket.gethostbyname": "looking up a network address",
     "socket.sendto": "sending on the network",
+    "sqlite3.connect": "opening a database",
     "ctypes.dlopen": "loading native code (ctypes)",
     "ctypes.dlsym": "loading native code (ctypes)",
     "ctypes.cdata": "reading raw memory (ctypes)",
@@ -98,27 +100,35 @@ class ForbiddenOperation(PermissionError):
     hook_error_kind = "forbidden"
 
 
+Refusal = tuple[str, int | None, str | None]
+"""What was refused, at which line of which function of the participant's."""
+
+
 class Guard:
     """The audit hook's state: which file is the participant's, what it may read."""
 
-    def __init__(self, participant_file: str, read_roots: Iterable[str], temp_dir: str) -> None:
+    def __init__(self, participant_file: str, read_roots: Iterable[str], temp_dir: str,
+                 stop: Callable[[Refusal], None] | None = None) -> None:
         self.participant_file = participant_file
         self.read_roots = tuple(os.path.realpath(root) + os.sep for root in read_roots)
         self.temp_dir = os.path.realpath(temp_dir) + os.sep
         self.main_thread = threading.main_thread().ident
-        self.refusals: list[tuple[str, int | None, str | None]] = []
+        self.stop = stop
+        self.refusals: list[Refusal] = []
         """(what, line, function) of every refusal, in order."""
-        self._busy = False
+        # Per thread: a flag shared by all threads would let one thread's events pass
+        # unchecked while another thread is inside the hook.
+        self._busy = threading.local()
 
     def __call__(self, event: str, args: tuple[Any, ...]) -> None:
         # The hook's own frame lookups are audited events too: ignore those.
-        if event not in REFUSED or self._busy:
+        if event not in REFUSED or getattr(self._busy, "on", False):
             return
-        self._busy = True
+        self._busy.on = True
         try:
             self._check(event, args, sys._getframe(1))
         finally:
-            self._busy = False
+            self._busy.on = False
 
     def _check(self, event: str, args: tuple[Any, ...], caller: FrameType) -> None:
         if event in DIRECT_ONLY:
@@ -169,12 +179,15 @@ class Guard:
         if event == "open" and args and isinstance(args[0], str | bytes):
             what = f"opening {os.fsdecode(args[0])!r}"
         self.refusals.append((what, line, function))
+        if self.stop is not None and threading.get_ident() != self.main_thread:
+            self.stop(self.refusals[-1])
         raise ForbiddenOperation(f"the sandbox does not allow {what}")
 
 
-def install(participant_file: str, read_roots: Iterable[str], temp_dir: str) -> Guard:
+def install(participant_file: str, read_roots: Iterable[str], temp_dir: str,
+            stop: Callable[[Refusal], None] | None = None) -> Guard:
     """Add the guard as an audit hook (for good: audit hooks cannot be removed)."""
-    guard = Guard(participant_file, read_roots, temp_dir)
+    guard = Guard(participant_file, read_roots, temp_dir, stop)
     sys.addaudithook(guard)
     return guard
 

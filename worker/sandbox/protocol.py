@@ -6,12 +6,20 @@ participant's prints go): ``batch`` records as points are measured, then exactly
 itself at a limit) or ``fault`` (a platform error). The parent checks every line: a line
 that is too long, not JSON, of an unknown type, out of order or after the end is a
 violation that ends the run, never the worker.
+
+Every record carries the run's key, a secret the supervisor gives the child with its job.
+The participant's code runs in the child and can write to the result pipe (os.write on
+each descriptor in turn finds it): without the key, what it writes is a violation, never a
+batch, so it cannot forge a run that way (a perfect series and a result, then os._exit).
+The key is in the child's memory: it stops forgery by code that does not go digging for it
+there, not code that does (in-process, nothing can).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import secrets
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,13 +31,18 @@ class ProtocolViolation(Exception):
     """The child's output broke the protocol."""
 
 
-def encode(record: dict[str, Any]) -> bytes:
-    """One record as a JSON line."""
-    return json.dumps(record, separators=(",", ":"), allow_nan=False).encode() + b"\n"
+def new_key() -> str:
+    """A fresh key for one run's channel."""
+    return secrets.token_hex(16)
 
 
-def decode(line: bytes) -> dict[str, Any]:
-    """One JSON line as a record of a known type; ProtocolViolation otherwise."""
+def encode(record: dict[str, Any], key: str) -> bytes:
+    """One record, with the run's key, as a JSON line."""
+    return json.dumps({**record, "key": key}, separators=(",", ":"), allow_nan=False).encode() + b"\n"
+
+
+def decode(line: bytes, key: str) -> dict[str, Any]:
+    """A JSON line with the run's key as a record of a known type, key removed; else ProtocolViolation."""
     if len(line) > MAX_LINE_BYTES:
         raise ProtocolViolation(f"a line of {len(line)} bytes (at most {MAX_LINE_BYTES})")
     try:
@@ -38,6 +51,9 @@ def decode(line: bytes) -> dict[str, Any]:
         raise ProtocolViolation(f"a line that is not JSON ({error})") from None
     if not isinstance(record, dict) or record.get("type") not in ("batch", *FINAL_TYPES):
         raise ProtocolViolation("a record of no known type")
+    # As bytes: compare_digest raises on a str that is not ASCII, which a forged line may hold.
+    if not secrets.compare_digest(str(record.pop("key", "")).encode(), key.encode()):
+        raise ProtocolViolation("a record without the run's key (not written by the child)")
     return record
 
 

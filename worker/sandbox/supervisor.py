@@ -23,7 +23,7 @@ from app.rl.domains.registry import get_domain
 from app.rl.protocols import get_procedure
 from worker.sandbox.jail import Jail
 from worker.sandbox.limits import Limits
-from worker.sandbox.protocol import ProtocolViolation, StreamCheck, decode
+from worker.sandbox.protocol import ProtocolViolation, StreamCheck, decode, new_key
 
 GRACE_SECONDS = 2.0
 """How long after its wall limit the child has to report it before it is killed."""
@@ -87,10 +87,10 @@ class Child:
         """Whether this child can run a job of ``jail`` within ``limits`` (and still lives)."""
         return self.jail == jail and self.tmp_mb == limits.tmp_mb and self.process.poll() is None
 
-    def send(self, request: dict[str, Any], limits: Limits) -> None:
-        """Hand the child its one job."""
+    def send(self, request: dict[str, Any], limits: Limits, key: str) -> None:
+        """Hand the child its one job, with the key its records must carry."""
         assert self.process.stdin is not None
-        job = {"request": request, "limits": limits.as_dict(), "result_fd": self.result_fd}
+        job = {"request": request, "limits": limits.as_dict(), "result_fd": self.result_fd, "key": key}
         with contextlib.suppress(BrokenPipeError):
             self.process.stdin.write(json.dumps(job).encode())
             self.process.stdin.close()
@@ -117,6 +117,7 @@ class Supervision:
         self.child, self.request, self.limits = child, request, limits
         self.on_batch, self.should_cancel = on_batch, should_cancel
         self.stream = check_for(request)
+        self.key = new_key()
         self.output = bytearray()
         self.pending = bytearray()
         self.result_bytes = 0
@@ -126,7 +127,7 @@ class Supervision:
     def run(self) -> Outcome:
         started = time.monotonic()
         try:
-            self.child.send(self.request, self.limits)
+            self.child.send(self.request, self.limits, self.key)
             status, usage = self._pump(self.child.process, self.child.result_r, started)
         finally:  # a task time limit or a shutdown takes the child with it
             self.child.close()
@@ -190,7 +191,7 @@ class Supervision:
             line, _, rest = self.pending.partition(b"\n")
             self.pending = bytearray(rest)
             try:
-                record = decode(bytes(line))
+                record = decode(bytes(line), self.key)
                 self.stream.accept(record)
             except ProtocolViolation as error:
                 self._violation(str(error))
@@ -239,18 +240,34 @@ class Supervision:
 
     def _crash_outcome(self, status: int) -> Outcome:
         """The child ended without a final record: a limit the kernel enforced, or a fault."""
-        if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (signal.SIGXCPU, signal.SIGKILL):
+        signum = fatal_signal(status)
+        if signum in (signal.SIGXCPU, signal.SIGKILL):
             message = f"the run used more than its {self.limits.total_cpu_seconds:g} s of CPU time"
             return Outcome("failed", error=limit_error("time_limit", message))
-        if os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGXFSZ:
+        if signum == signal.SIGXFSZ:
             message = f"your code wrote a file larger than {self.limits.file_size_mb} MB"
             return Outcome("failed", error=limit_error("output_limit", message))
+        if signum == signal.SIGSYS:  # the seccomp filter (see seccomp.py)
+            message = "the sandbox does not allow starting a process or a program"
+            return Outcome("failed", error=limit_error("forbidden", message))
         tail = self.output[-4000:].decode(errors="replace")
         if b"MemoryError" in self.output[-4000:] or b"out of memory" in self.output[-4000:].lower():
             message = f"the run needed more than its {self.limits.memory_mb} MB of memory"
             return Outcome("failed", error=limit_error("memory_limit", message))
         return Outcome("failed", error=internal_error(),
                        detail=f"child ended with wait status {status} and no result; output: {tail}")
+
+
+def fatal_signal(status: int) -> int | None:
+    """The signal that killed the child, if one did.
+
+    bubblewrap exits with 128 + n when its child dies of signal n, so in the jail the
+    signal is in the exit code; in the development mode the wait status has it.
+    """
+    if os.WIFSIGNALED(status):
+        return os.WTERMSIG(status)
+    code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else 0
+    return code - 128 if code > 128 else None
 
 
 def kill(child: subprocess.Popen[bytes]) -> None:
