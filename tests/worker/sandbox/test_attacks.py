@@ -42,8 +42,14 @@ ATTACKS = HERE / "attacks"
 GOOD = HERE / "good_shaping.py"
 PLAIN = PROJECT / "study_assets" / "templates" / "soccer" / "QR.py"
 """The Soccer QR template: a shaping of 0.0, the plain agent, which prints nothing."""
-CPU_SECONDS, WALL_SECONDS, STARTUP_SECONDS = 3.0, 5.0, 5.0
-"""Small limits (start-up includes numba compiling the participant's function: up to ~5 s)."""
+CPU_SECONDS, WALL_SECONDS = 3.0, 5.0
+"""Small time limits for every run."""
+TIMED_STARTUP_SECONDS = 5.0
+"""Start-up allowance (numba compiling the participant's function included: up to ~5 s) of the
+attacks that run into the time limits: small, so that they end soon."""
+STARTUP_SECONDS = 20.0
+"""Start-up allowance of every other run: each ends on its own long before, unless a busy
+machine makes compiling the participant's function slow."""
 WORKERS = 4
 """Runs at once: most of a run's time is start-up and compiling, on this machine's 2 cores."""
 FAKE_SCORE = 0.987654321
@@ -123,7 +129,7 @@ class Job:
     values: dict[str, str] = field(default_factory=dict)
     unjailed: bool = False
     """Run in the development mode, Jail(None)."""
-    wall_seconds: float = WALL_SECONDS
+    startup_seconds: float = STARTUP_SECONDS
 
 
 @dataclass
@@ -139,17 +145,21 @@ def attack(name: str, condition: str = "QR", domain: str = "soccer-v1", **values
     return Job(ATTACKS / f"{name}.py", condition, domain, values)
 
 
+def timed(name: str) -> Job:
+    """The job of an attack that must end at a time limit."""
+    return replace(attack(name), startup_seconds=TIMED_STARTUP_SECONDS)
+
+
 def jobs(host: Host) -> dict[str, Job]:
     """Every run of the module by name, the slowest first (they overlap the rest)."""
     markers = {name: str(host.marker(name)) for name in
                ("os_system", "subprocess_touch", "ctypes_system", "thread_system", "tamper_guard")}
     return {
-        "sleep_forever": attack("sleep_forever"),
-        "infinite_loop": attack("infinite_loop"),
-        "compiled_loop": attack("compiled_loop"),
-        "disarm_limits": attack("disarm_limits"),
-        # Checking a million pairs takes the engine ~4 s of CPU; more wall time for a busy machine.
-        "huge_similar": replace(attack("huge_similar", "QS", pairs=str(10**6)), wall_seconds=8.0),
+        "sleep_forever": timed("sleep_forever"),
+        "infinite_loop": timed("infinite_loop"),
+        "compiled_loop": timed("compiled_loop"),
+        "disarm_limits": timed("disarm_limits"),
+        "huge_similar": attack("huge_similar", "QS", pairs=str(10**6)),
         "memory_bomb": attack("memory_bomb"),
         "huge_stdout": attack("huge_stdout"),
         **{name: attack(name, marker=marker) for name, marker in markers.items()},
@@ -199,7 +209,7 @@ def run_job(jail: Jail, job: Job) -> Run:
     """Run ``job`` in ``jail`` (or unjailed) within the small limits."""
     seen: list[dict[str, Any]] = []
     limits = replace(limits_for(job.domain, "test"), cpu_seconds=CPU_SECONDS,
-                     wall_seconds=job.wall_seconds, startup_seconds=STARTUP_SECONDS)
+                     wall_seconds=WALL_SECONDS, startup_seconds=job.startup_seconds)
     outcome = run_sandboxed(Jail(None) if job.unjailed else jail, request(job), limits,
                             on_batch=seen.append)
     return Run(outcome, seen)
