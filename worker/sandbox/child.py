@@ -114,7 +114,15 @@ def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
             record = forbidden_result(record, watch.refusals[0])
         elif (record.get("error") or {}).get("kind") == "memory_limit":
             record = memory_result(record, limits)
+        if record["type"] == "result":
+            record["usage"] = own_usage()
         channel.send(record)
+
+
+def own_usage() -> dict[str, float]:
+    """The child's CPU time and peak memory (bubblewrap's exit hides them from the parent)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return {"cpu_seconds": usage.ru_utime + usage.ru_stime, "max_rss_mb": usage.ru_maxrss / 1024}
 
 
 def stop_forbidden(channel: Channel) -> Callable[[guard.Refusal], None]:

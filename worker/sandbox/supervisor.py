@@ -133,8 +133,7 @@ class Supervision:
             self.child.close()
         outcome = self._outcome(status)
         outcome.wall_seconds = time.monotonic() - started
-        outcome.cpu_seconds = usage.ru_utime + usage.ru_stime
-        outcome.max_rss_mb = usage.ru_maxrss / 1024
+        outcome.cpu_seconds, outcome.max_rss_mb = reported_usage(self.stream.final, usage)
         outcome.output = self.output[: self.limits.output_kb << 10].decode(errors="replace")
         outcome.batches = self.stream.batches
         return outcome
@@ -268,6 +267,15 @@ def fatal_signal(status: int) -> int | None:
         return os.WTERMSIG(status)
     code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else 0
     return code - 128 if code > 128 else None
+
+
+def reported_usage(final: dict[str, Any] | None, usage: Any) -> tuple[float, float]:
+    """CPU seconds and peak MB of the child: as it reported them, else what wait4 saw."""
+    told = (final or {}).get("usage")
+    if isinstance(told, dict) and all(isinstance(told.get(k), int | float)
+                                      for k in ("cpu_seconds", "max_rss_mb")):
+        return float(told["cpu_seconds"]), float(told["max_rss_mb"])
+    return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
 
 def kill(child: subprocess.Popen[bytes]) -> None:
