@@ -337,7 +337,7 @@ def aggregate(runs: Sequence[Run]) -> dict[str, Any]:
     averages, finals = curves.mean(axis=1), curves[:, -1]
     return {
         "repetitions_succeeded": len(done),
-        "games": done[0].result["games"] if done[0].result else [],
+        "games": [batch["games"] for batch in done[0].result["batches"]] if done[0].result else [],
         "mean_curve": curves.mean(axis=0).tolist(),
         "stderr_curve": standard_error(curves).tolist(),
         "average": float(averages.mean()), "average_stderr": float(standard_error(averages)),

@@ -96,8 +96,9 @@ def batch_record(repetition: int = 0, score: float = 1.5, games: int = 100) -> d
 
 
 def fake_result(curve: list[float], **overrides: Any) -> dict[str, Any]:
-    """A finished repetition's result."""
-    result: dict[str, Any] = {"curves": [curve], "games": [100 * (i + 1) for i in range(len(curve))],
+    """A finished repetition's result, in the shape the engine's result record has."""
+    batches = [{"games": 100 * (i + 1), "score": score, "stderr": 0.0} for i, score in enumerate(curve)]
+    result: dict[str, Any] = {"curves": [curve], "batches": batches,
                               "average": float(np.mean(curve)), "asymptotic": curve[-1],
                               "lower_is_better": False}
     return result | overrides
