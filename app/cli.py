@@ -202,9 +202,17 @@ def warm() -> None:
 @main.command()
 @click.option("--quick", is_flag=True, help="Smaller runs (a smoke test, not the figures).")
 @click.option("--evaluation", is_flag=True, help="Also time one Pursuit evaluation repetition.")
+@click.option("--sandbox", is_flag=True,
+              help="Instead: the sandbox's overhead on the participant tests (in process vs jailed).")
+@click.option("--rounds", default=5, show_default=True, help="Rounds of the sandbox benchmark.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
-def bench(quick: bool, evaluation: bool, json_path: Path | None) -> None:
-    """Benchmark the engine against the pure-Python reference, in one run."""
+def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, json_path: Path | None) -> None:
+    """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
+    if sandbox:
+        from benchmarks.sandbox import run_sandbox_benchmarks
+
+        write_json(json_path, run_sandbox_benchmarks(rounds=rounds, log=console.print))
+        return
     from benchmarks.engine import run_benchmarks
 
     figures = run_benchmarks(quick=quick, evaluation=evaluation, log=console.print)
