@@ -47,3 +47,33 @@ def test_unknown_option_names_are_refused():
     result = CliRunner().invoke(main, ["train", "soccer", "Q", "--option", "nonsense=true"])
     assert result.exit_code != 0
     assert "bootstrap_after_goal" in result.output
+
+
+def test_train_in_the_sandbox_and_in_process_give_the_same_run(tmp_path):
+    agent = tmp_path / "agent.py"
+    agent.write_text("def shaping(state, action, next_state):\n    return 0.1 * next_state[4]\n")
+    jailed, trusted = tmp_path / "jailed.json", tmp_path / "trusted.json"
+    run("train", "soccer", "QR", "--agent", str(agent), "--seed", "4", "--json", str(jailed))
+    run("train", "soccer", "QR", "--agent", str(agent), "--seed", "4", "--no-sandbox", "--json", str(trusted))
+    assert json.loads(jailed.read_text())["batches"] == json.loads(trusted.read_text())["batches"]
+
+
+def test_train_reports_a_limit_the_sandbox_enforced(tmp_path):
+    agent = tmp_path / "agent.py"
+    agent.write_text("import os\n\ndef shaping(state, action, next_state):\n    os.system('true')\n"
+                     "    return 0.0\n")
+    out = tmp_path / "run.json"
+    result = run("train", "soccer", "QR", "--agent", str(agent), "--json", str(out))
+    assert result.exit_code == 1
+    error = json.loads(out.read_text())["error"]
+    assert (error["kind"], error["line"]) == ("forbidden", 4)
+
+
+def test_without_bubblewrap_train_and_worker_refuse_and_say_how(monkeypatch):
+    monkeypatch.setattr("worker.sandbox.jail.shutil.which", lambda name: None)
+    monkeypatch.delenv("SASSLAB_DEV_ALLOW_UNSANDBOXED", raising=False)
+    for args in (["train", "soccer", "Q"], ["worker"]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 1
+        assert "apt-get install bubblewrap" in result.output
+        assert "SASSLAB_DEV_ALLOW_UNSANDBOXED" in result.output
