@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,7 +20,7 @@ from app.jobs import send
 from app.models import Evaluation, Run
 from app.rl.runs import RunRequest, stream
 from app.runs import service
-from tests.worker.cluster import Cluster, Redis, children, cluster, wait_until
+from tests.worker.cluster import SASSLAB, Cluster, Redis, children, cluster, wait_until
 from worker.sandbox.limits import limits_for
 
 pytestmark = [
@@ -215,3 +216,21 @@ def test_an_evaluation_fans_out_and_aggregates_its_repetitions(group: Cluster) -
     assert result["mean_curve"] == pytest.approx([b["score"] for b in whole["batches"]], rel=1e-12)
     assert result["stderr_curve"] == pytest.approx([b["stderr"] for b in whole["batches"]], rel=1e-9)
     assert result["average"] == pytest.approx(whole["average"], rel=1e-12)
+
+
+@pytest.mark.parametrize("broker", ["embedded"], indirect=True)
+def test_without_bubblewrap_a_worker_starts_only_when_allowed_and_runs_record_it(
+        tmp_path: Path, database_url: str, broker: None, monkeypatch: Any) -> None:
+    no_bwrap = tmp_path / "bin"
+    no_bwrap.mkdir()
+    with cluster(tmp_path, database_url, None, monkeypatch) as group:
+        group.env["PATH"] = str(no_bwrap)
+        refused = subprocess.run([SASSLAB, "worker"], env=group.env, capture_output=True, text=True,
+                                 timeout=120, check=False)
+        assert refused.returncode != 0
+        assert "SASSLAB_DEV_ALLOW_UNSANDBOXED" in refused.stderr + refused.stdout
+        group.env["SASSLAB_DEV_ALLOW_UNSANDBOXED"] = "1"
+        group.start_worker()
+        run = group.wait_finished([submit(group, RunRequest("soccer-v1", "Q", seed=13))], 120)[0]
+    assert_complete(run, 20, 50)
+    assert run.sandbox is not None and "SASSLAB_DEV_ALLOW_UNSANDBOXED" in run.sandbox
