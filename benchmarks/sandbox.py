@@ -35,53 +35,65 @@ CASES = {
 }
 
 
-def in_process(request: RunRequest) -> float:
-    """Wall seconds of the run in this process (engine loaded, participant file compiled anew)."""
+Timing = tuple[float, float]
+"""(wall seconds of the whole run, seconds the engine itself reported)."""
+
+
+def in_process(request: RunRequest) -> Timing:
+    """The run in this process (engine loaded, participant file compiled anew)."""
     started = time.perf_counter()
+    engine = 0.0
     for record in stream(request):
-        if record["type"] == "result" and record.get("error"):
-            raise RuntimeError(record["error"])
-    return time.perf_counter() - started
+        if record["type"] == "result":
+            if record.get("error"):
+                raise RuntimeError(record["error"])
+            engine = record["seconds"]
+    return time.perf_counter() - started, engine
 
 
-def in_child(jail: Jail, request: RunRequest) -> float:
-    """Wall seconds of the run in a child process started by ``jail``."""
-    started = time.perf_counter()
-    outcome = run_sandboxed(jail, request.as_dict(), limits_for(request.domain, request.protocol))
-    if outcome.status != "succeeded":
-        raise RuntimeError(f"{outcome.error} {outcome.detail}")
-    return time.perf_counter() - started
-
-
-def with_spare(jail: Jail, request: RunRequest) -> float:
-    """Wall seconds of the run in a jailed child started (and warmed) earlier, as workers do."""
+def in_child(jail: Jail, request: RunRequest, spare: bool = False) -> Timing:
+    """The run in a child started by ``jail``; ``spare``: started and warmed earlier, as workers do."""
     limits = limits_for(request.domain, request.protocol)
-    spare = Child(jail, limits.tmp_mb, spare=True)
-    time.sleep(SPARE_WARM_SECONDS)
+    child = None
+    if spare:
+        child = Child(jail, limits.tmp_mb, spare=True)
+        time.sleep(SPARE_WARM_SECONDS)
     started = time.perf_counter()
-    outcome = run_sandboxed(jail, request.as_dict(), limits, child=spare)
-    if outcome.status != "succeeded":
+    outcome = run_sandboxed(jail, request.as_dict(), limits, child=child)
+    if outcome.status != "succeeded" or outcome.result is None:
         raise RuntimeError(f"{outcome.error} {outcome.detail}")
-    return time.perf_counter() - started
+    return time.perf_counter() - started, float(outcome.result["seconds"])
 
 
 def measure(request: RunRequest, jail: Jail, rounds: int) -> dict[str, float]:
-    """Median wall seconds of each way of running, interleaved round by round."""
-    ways: dict[str, Callable[[], float]] = {
+    """Median seconds of each way of running, interleaved round by round.
+
+    The engine's own time varies by several per cent from run to run on a shared machine
+    (more than the sandbox costs on a long run), so besides whole wall times this reports
+    the sandbox's part of each run: its wall time minus the engine's own time, against the
+    same difference in process (``fixed_overhead``), and the engine's speed in the jail.
+    """
+    ways: dict[str, Callable[[], Timing]] = {
         "in_process": lambda: in_process(request),
         "plain_child": lambda: in_child(Jail(None), request),
         "sandboxed": lambda: in_child(jail, request),
-        "sandboxed_spare": lambda: with_spare(jail, request),
+        "sandboxed_spare": lambda: in_child(jail, request, spare=True),
     }
-    times: dict[str, list[float]] = {name: [] for name in ways}
+    timings: dict[str, list[Timing]] = {name: [] for name in ways}
     for _ in range(rounds):
         for name, way in ways.items():
-            times[name].append(way())
-    medians = {name: statistics.median(values) for name, values in times.items()}
-    medians["overhead"] = medians["sandboxed_spare"] - medians["in_process"]
-    medians["overhead_cold"] = medians["sandboxed"] - medians["in_process"]
-    medians["jail_only"] = medians["sandboxed"] - medians["plain_child"]
-    return medians
+            timings[name].append(way())
+    figures = {name: statistics.median(wall for wall, _ in values) for name, values in timings.items()}
+    around = {name: statistics.median(wall - engine for wall, engine in values)
+              for name, values in timings.items()}
+    engine = {name: statistics.median(e for _, e in values) for name, values in timings.items()}
+    figures["overhead"] = figures["sandboxed_spare"] - figures["in_process"]
+    figures["overhead_cold"] = figures["sandboxed"] - figures["in_process"]
+    figures["jail_only"] = figures["sandboxed"] - figures["plain_child"]
+    figures["fixed_overhead"] = around["sandboxed_spare"] - around["in_process"]
+    figures["fixed_overhead_cold"] = around["sandboxed"] - around["in_process"]
+    figures["engine_speed_in_jail"] = engine["in_process"] / engine["sandboxed_spare"]
+    return figures
 
 
 def run_sandbox_benchmarks(rounds: int = 5, log: Log = print) -> dict[str, Any]:
@@ -92,9 +104,11 @@ def run_sandbox_benchmarks(rounds: int = 5, log: Log = print) -> dict[str, Any]:
     for name, request in CASES.items():
         medians = measure(request, jail, rounds)
         figures[name] = medians
-        log(f"{name}: in process {medians['in_process']:.2f} s; sandboxed, as a worker runs it "
-            f"(spare child) {medians['sandboxed_spare']:.2f} s: overhead {medians['overhead']:+.2f} s; "
-            f"a cold sandboxed child {medians['sandboxed']:.2f} s ({medians['overhead_cold']:+.2f} s), "
-            f"a cold plain child {medians['plain_child']:.2f} s (the jail itself "
-            f"{medians['jail_only']:+.2f} s)")
+        log(f"{name}: in process {medians['in_process']:.2f} s; sandboxed as a worker runs it "
+            f"(spare child) {medians['sandboxed_spare']:.2f} s ({medians['overhead']:+.2f} s), of which "
+            f"the sandbox's own part {medians['fixed_overhead']:+.2f} s, engine speed in the jail "
+            f"{medians['engine_speed_in_jail']:.2f}x; cold sandboxed child {medians['sandboxed']:.2f} s "
+            f"({medians['overhead_cold']:+.2f} s, own part {medians['fixed_overhead_cold']:+.2f} s); "
+            f"cold plain child {medians['plain_child']:.2f} s "
+            f"(the jail itself {medians['jail_only']:+.2f} s)")
     return figures

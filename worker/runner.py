@@ -88,21 +88,12 @@ def execute_run(run_id: int, settings: Settings | None = None) -> str:
         ending = Ending(RunStatus.FAILED, error=internal_error(), detail=traceback.format_exc())
     with transaction() as db:
         stored = service.finish_run(db, run_id, claim.attempt, ending)
-        evaluation_id = evaluation_of(db, run_id)
     if ending.detail:
         log.error("run %s attempt %s: %s", run_id, claim.attempt, ending.detail)
-    if evaluation_id is not None:
+    if claim.evaluation_id is not None:
         with transaction() as db:
-            service.finish_evaluation_if_done(db, evaluation_id)
+            service.finish_evaluation_if_done(db, claim.evaluation_id)
     return f"{ending.status.value}" if stored else "lost: another attempt owns the run"
-
-
-def evaluation_of(db: Session, run_id: int) -> int | None:
-    """The evaluation a run belongs to, if any."""
-    from app.models import Run
-
-    run = db.get(Run, run_id)
-    return run.evaluation_id if run else None
 
 
 _spare: list[Child] = []

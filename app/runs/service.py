@@ -44,6 +44,8 @@ class Claim:
     attempt: int
     request: dict[str, Any]
     limits: dict[str, Any]
+    evaluation_id: int | None = None
+    """The evaluation the run is a repetition of, to finish once the run has."""
 
 
 def updated(db: Session, statement: Executable) -> int:
@@ -176,7 +178,8 @@ def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_att
         fail_interrupted(db, run, run.attempt)
         return None
     # The UPDATE also refreshes ``run`` in the session: read what it needs first.
-    seen, attempt, request, limits = run.status, run.attempt + 1, run.request, run.limits
+    seen, attempt, request, limits, evaluation_id = (run.status, run.attempt + 1, run.request,
+                                                     run.limits, run.evaluation_id)
     took = updated(db, update(Run).where(Run.id == run_id, Run.status == seen,
                                         Run.attempt == attempt - 1, Run.cancel_requested.is_(False))
                       .values(status=RunStatus.RUNNING.value, attempt=attempt, worker=worker,
@@ -184,7 +187,7 @@ def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_att
     if took != 1:
         return None
     db.execute(delete(RunBatch).where(RunBatch.run_id == run_id))
-    return Claim(run_id, attempt, request, limits)
+    return Claim(run_id, attempt, request, limits, evaluation_id)
 
 
 def abandoned(run: Run, now: datetime, stale_after: float, worker_alive: Callable[[str], bool]) -> bool:

@@ -37,9 +37,10 @@ class Limits:
     """Extra wall and CPU time for starting up and compiling the participant's file."""
 
     def for_repetitions(self, repetitions: int) -> Limits:
-        """The limits of a run of ``repetitions`` repetitions (time scales, space does not)."""
+        """The limits of a run of ``repetitions`` repetitions (time and results scale, space does not)."""
         return replace(self, cpu_seconds=self.cpu_seconds * repetitions,
-                       wall_seconds=self.wall_seconds * repetitions)
+                       wall_seconds=self.wall_seconds * repetitions,
+                       result_kb=self.result_kb * repetitions)
 
     @property
     def total_cpu_seconds(self) -> float:
