@@ -79,14 +79,10 @@ def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: 
 
 
 def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
-    """Run the request with a bar that advances batch by batch; the result record."""
+    """Run the request in this process with a bar that advances batch by batch; the result record."""
     domain = get_domain(request.domain)
-    procedure = get_procedure(domain, request.protocol)
-    total = procedure.points * (request.repetitions or procedure.repetitions)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("{task.fields[score]}"), TimeElapsedColumn())
-    with Progress(*columns, console=console) as progress:
-        task = progress.add_task(f"{domain.id} {request.condition}", total=total, score="")
+    progress, task = progress_bar(request, "")
+    with progress:
         for record in stream(request, filename):
             if record["type"] == "result":
                 return record
@@ -95,7 +91,7 @@ def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
     raise RuntimeError("the run ended without a result")
 
 
-def progress_bar(request: RunRequest) -> tuple[Progress, Any]:
+def progress_bar(request: RunRequest, where: str) -> tuple[Progress, Any]:
     """A progress bar for the request's batches, and its task."""
     domain = get_domain(request.domain)
     procedure = get_procedure(domain, request.protocol)
@@ -103,8 +99,7 @@ def progress_bar(request: RunRequest) -> tuple[Progress, Any]:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("{task.fields[score]}"), TimeElapsedColumn())
     progress = Progress(*columns, console=console)
-    return progress, progress.add_task(f"{domain.id} {request.condition} (sandboxed)", total=total,
-                                       score="")
+    return progress, progress.add_task(f"{domain.id} {request.condition}{where}", total=total, score="")
 
 
 def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
@@ -121,7 +116,7 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
     domain = get_domain(request.domain)
     limits = limits_for(domain.id, request.protocol,
                         request.repetitions or get_procedure(domain, request.protocol).repetitions)
-    progress, task = progress_bar(request)
+    progress, task = progress_bar(request, " (sandboxed)")
 
     def advance(record: dict[str, Any]) -> None:
         progress.update(task, advance=1, score=f"{domain.score_name} {record['score']:.3f}")
