@@ -121,6 +121,9 @@ def mount_args(tmp_mb: int) -> list[str]:
         elif os.path.isdir(path):
             args += ["--ro-bind", path, path]
     args += ["--ro-bind-try", "/etc/ld.so.cache", "/etc/ld.so.cache"]
+    # The private /tmp first: a checkout or an environment under the host's /tmp is then
+    # bound on top of it, not hidden by it.
+    args += ["--perms", "1777", "--size", str(tmp_mb << 20), "--tmpfs", "/tmp"]
     cache = numba_cache_base()
     binds = python_roots() + [str(PROJECT / part) for part in CODE] + ([str(cache)] if cache.is_dir() else [])
     for folder in ancestors(binds):
@@ -128,15 +131,13 @@ def mount_args(tmp_mb: int) -> list[str]:
         args += ["--perms", "0755", "--dir", folder]
     for path in binds:
         args += ["--ro-bind", path, path]
-    args += ["--proc", "/proc", "--dev", "/dev", "--perms", "1777", "--size", str(tmp_mb << 20),
-             "--tmpfs", "/tmp", "--chdir", "/tmp", "--remount-ro", "/"]
-    return args
+    return [*args, "--proc", "/proc", "--dev", "/dev", "--chdir", "/tmp", "--remount-ro", "/"]
 
 
 def ancestors(paths: list[str]) -> list[str]:
     """The folders above ``paths`` that the jail must make, outermost first (not the system's)."""
     found = {str(parent) for path in paths for parent in Path(path).parents}
-    return sorted(folder for folder in found - {"/"} if not folder.startswith(SYSTEM))
+    return sorted(folder for folder in found - {"/", "/tmp"} if not folder.startswith(SYSTEM))
 
 
 def python_roots() -> list[str]:
