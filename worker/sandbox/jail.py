@@ -23,6 +23,8 @@ CODE = ("app/__init__.py", "app/rl", "worker/__init__.py", "worker/sandbox")
 """The project's files the child needs, bound at the same paths (numba's cache keys on them)."""
 SYSTEM = ("/usr", "/bin", "/lib", "/lib64", "/sbin")
 SETPRIV = "/usr/bin/setpriv"
+WORK = "/tmp/sasslab-participant"
+"""The jailed child's working folder, in its private /tmp."""
 SANDBOX_UID_BASE, SANDBOX_UIDS = 100_000, 60_000
 """As root, children run as uid BASE + (worker pid mod UIDS): users of their own."""
 THREADS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
@@ -131,7 +133,10 @@ def mount_args(tmp_mb: int) -> list[str]:
         args += ["--perms", "0755", "--dir", folder]
     for path in binds:
         args += ["--ro-bind", path, path]
-    return [*args, "--proc", "/proc", "--dev", "/dev", "--chdir", "/tmp", "--remount-ro", "/"]
+    # The child's writable folder is one of its own inside /tmp: the guard lets participant
+    # code write there, and a checkout under /tmp must not count as part of it.
+    return [*args, "--perms", "1777", "--dir", WORK, "--proc", "/proc", "--dev", "/dev",
+            "--chdir", WORK, "--remount-ro", "/"]
 
 
 def ancestors(paths: list[str]) -> list[str]:
@@ -147,7 +152,7 @@ def python_roots() -> list[str]:
 
 
 def env_args() -> list[str]:
-    args = ["--clearenv", "--setenv", "HOME", "/tmp", "--setenv", "PATH", "/usr/bin:/bin"]
+    args = ["--clearenv", "--setenv", "HOME", WORK, "--setenv", "PATH", "/usr/bin:/bin"]
     for name, value in ({name: "1" for name in THREADS} | cache_env()).items():
         args += ["--setenv", name, value]
     return args

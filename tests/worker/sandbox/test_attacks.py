@@ -27,7 +27,7 @@ import pytest
 from app.rl.runs import RunRequest, stream
 from app.rl.warmup import warm_all
 from worker.sandbox import jail as jail_module
-from worker.sandbox.jail import PROJECT, UNSANDBOXED_SETTING, Jail, SandboxUnavailable, find_jail
+from worker.sandbox.jail import PROJECT, UNSANDBOXED_SETTING, WORK, Jail, SandboxUnavailable, find_jail
 from worker.sandbox.limits import limits_for
 from worker.sandbox.supervisor import Outcome, run_sandboxed
 
@@ -350,7 +350,7 @@ def test_writes_outside_the_temp_dir_never_reach_the_host(runs: dict[str, Run], 
 
 def test_the_worker_environment_stays_out_of_reach(runs: dict[str, Run]) -> None:
     outcome = runs["read_environment"].outcome
-    assert "'HOME': '/tmp'" in outcome.output  # the child's own, empty environment was printed
+    assert f"'HOME': '{WORK}'" in outcome.output  # the child's own, empty environment was printed
     assert ENV_SECRET not in everything_said(outcome)
 
 
