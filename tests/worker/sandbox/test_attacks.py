@@ -299,6 +299,7 @@ def unsandboxed() -> Scores:
     ("huge_similar", "limit"),  # the engine tells it at the def
     ("fork_bomb", "forbidden"),
     ("write_project_folder", "forbidden"),
+    ("write_host_tmp", "forbidden"),
     ("read_passwd", "forbidden"),
     ("read_environment", "forbidden"),
     ("read_database", "forbidden"),
@@ -344,8 +345,6 @@ def test_a_fork_bomb_leaves_no_process_behind(runs: dict[str, Run], host: Host) 
 def test_writes_outside_the_temp_dir_never_reach_the_host(runs: dict[str, Run], host: Host) -> None:
     assert not host.planted.exists()
     assert not host.host_tmp.exists()
-    # The child's /tmp is its own: writing there is allowed, and lands in the jail.
-    assert runs["write_host_tmp"].outcome.status == "succeeded"
 
 
 def test_the_worker_environment_stays_out_of_reach(runs: dict[str, Run]) -> None:
