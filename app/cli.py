@@ -200,9 +200,18 @@ def warm() -> None:
 @click.option("--sandbox", is_flag=True,
               help="Instead: the sandbox's overhead on the participant tests (in process vs jailed).")
 @click.option("--rounds", default=5, show_default=True, help="Rounds of the sandbox benchmark.")
+@click.option("--latency", is_flag=True,
+              help="Instead: the delay from a batch's emission to its committed row.")
+@click.option("--database-url", help="With --latency: the database (default: a fresh SQLite file).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
-def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, json_path: Path | None) -> None:
+def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, latency: bool,
+          database_url: str | None, json_path: Path | None) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
+    if latency:
+        from benchmarks.latency import run_latency_benchmark
+
+        write_json(json_path, run_latency_benchmark(database_url, log=console.print))
+        return
     if sandbox:
         from benchmarks.sandbox import run_sandbox_benchmarks
 

@@ -106,7 +106,7 @@ def supervise(claim: Claim) -> Outcome:
     store = BatchStore(claim)
     spare = _spare.pop() if _spare else None
     try:
-        return run_sandboxed(jail(), claim.request, limits, on_batch=store.add,
+        return run_sandboxed(jail(), claim.request, limits, on_batches=store.add,
                              should_cancel=store.should_stop, child=spare)
     finally:
         keep_spare(limits.tmp_mb)
@@ -121,7 +121,8 @@ def keep_spare(tmp_mb: int) -> None:
 
 
 class BatchStore:
-    """Commits each batch as it arrives; tells the supervisor when to stop."""
+    """Commits batches as they arrive (those that arrive together, together); tells the
+    supervisor when to stop."""
 
     def __init__(self, claim: Claim) -> None:
         self.claim = claim
@@ -129,12 +130,14 @@ class BatchStore:
         self.lost = False
         self.last_beat = time.monotonic()
 
-    def add(self, record: dict[str, Any]) -> None:
-        repetition = int(record["repetition"])
-        index = self.counts.get(repetition, 0)
-        self.counts[repetition] = index + 1
+    def add(self, records: list[dict[str, Any]]) -> None:
+        indexed = []
+        for record in records:
+            repetition = int(record["repetition"])
+            indexed.append((self.counts.get(repetition, 0), record))
+            self.counts[repetition] = indexed[-1][0] + 1
         with transaction() as db:
-            if not service.record_batch(db, self.claim.run_id, self.claim.attempt, record, index):
+            if not service.record_batches(db, self.claim.run_id, self.claim.attempt, indexed):
                 self.lost = True
         self.last_beat = time.monotonic()
 

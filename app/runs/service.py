@@ -242,12 +242,20 @@ def cancel_requested(db: Session, run_id: int, attempt: int) -> bool:
 
 def record_batch(db: Session, run_id: int, attempt: int, record: dict[str, Any], index: int) -> bool:
     """Store one batch of this attempt (and beat the heart); False if the attempt lost the run."""
+    return record_batches(db, run_id, attempt, [(index, record)])
+
+
+def record_batches(db: Session, run_id: int, attempt: int,
+                   records: Sequence[tuple[int, dict[str, Any]]]) -> bool:
+    """Store batches of this attempt, each with its index in its repetition, in one go (and beat
+    the heart); False, storing nothing, if the attempt lost the run."""
     if not owns(db, run_id, attempt):
         return False
-    emitted = datetime.fromtimestamp(float(record["t"]), tz=utcnow().tzinfo)
-    db.add(RunBatch(run_id=run_id, repetition=int(record["repetition"]), index=index,
-                    games=int(record["games"]), score=float(record["score"]), emitted_at=emitted,
-                    stored_at=utcnow()))
+    stored = utcnow()
+    db.add_all(RunBatch(run_id=run_id, repetition=int(record["repetition"]), index=index,
+                        games=int(record["games"]), score=float(record["score"]),
+                        emitted_at=datetime.fromtimestamp(float(record["t"]), tz=stored.tzinfo),
+                        stored_at=stored) for index, record in records)
     return True
 
 

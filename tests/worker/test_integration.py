@@ -99,13 +99,16 @@ def test_twenty_runs_on_two_workers_all_finish_complete(group: Cluster) -> None:
         assert [b.score for b in run.batches] == expected_scores(request)
 
 
-def test_every_batch_is_stored_within_half_a_second(group: Cluster) -> None:
+def test_batches_are_stored_as_the_run_goes_not_at_its_end(group: Cluster) -> None:
+    # How soon is a benchmark's question (sasslab bench --latency); this is that they stream.
     group.start_worker()
     run_id = submit(group, RunRequest("pursuit-v1", "Q", seed=3))
+    midway = running_with_batches(group, run_id, 10)
+    assert len(midway.batches) < 1000
     run = group.wait_finished([run_id], 240)[0]
     assert_complete(run, 1000, 100)
-    delays = [(b.stored_at - b.emitted_at).total_seconds() for b in run.batches]
-    assert max(delays) < 0.5 and min(delays) >= 0
+    assert [b.score for b in run.batches][:len(midway.batches)] == [b.score for b in midway.batches]
+    assert all(b.emitted_at <= b.stored_at for b in run.batches)
 
 
 def test_kill_9_of_the_pool_process_mid_run_redoes_the_run(group: Cluster) -> None:

@@ -112,10 +112,10 @@ class Supervision:
     """One child's life: its pipes, its deadline and what it has said so far."""
 
     def __init__(self, child: Child, request: dict[str, Any], limits: Limits,
-                 on_batch: Callable[[dict[str, Any]], None],
+                 on_batches: Callable[[list[dict[str, Any]]], None],
                  should_cancel: Callable[[], bool] | None) -> None:
         self.child, self.request, self.limits = child, request, limits
-        self.on_batch, self.should_cancel = on_batch, should_cancel
+        self.on_batches, self.should_cancel = on_batches, should_cancel
         self.stream = check_for(request)
         self.key = new_key()
         self.output = bytearray()
@@ -186,6 +186,15 @@ class Supervision:
         self._take_lines()
 
     def _take_lines(self) -> None:
+        """Check every whole line read; hand the batches among them over together."""
+        batches: list[dict[str, Any]] = []
+        try:
+            self._check_lines(batches)
+        finally:
+            if batches:  # one commit for all the lines that piled up while the last one ran
+                self.on_batches(batches)
+
+    def _check_lines(self, batches: list[dict[str, Any]]) -> None:
         while self.stopped is None and b"\n" in self.pending:
             line, _, rest = self.pending.partition(b"\n")
             self.pending = bytearray(rest)
@@ -196,7 +205,7 @@ class Supervision:
                 self._violation(str(error))
                 return
             if record["type"] == "batch":
-                self.on_batch(record)
+                batches.append(record)
         if len(self.pending) > 64 * 1024:
             self._violation("a result line without an end")
 
@@ -304,14 +313,24 @@ def violation_error() -> dict[str, Any]:
 
 def run_sandboxed(jail: Jail, request: dict[str, Any], limits: Limits,
                   on_batch: Callable[[dict[str, Any]], None] | None = None,
+                  on_batches: Callable[[list[dict[str, Any]]], None] | None = None,
                   should_cancel: Callable[[], bool] | None = None,
                   child: Child | None = None) -> Outcome:
     """Run ``request`` (a RunRequest as plain data) in a jailed child within ``limits``.
 
-    ``child``, a child started earlier, is used if it fits; else (or if it died) a new one.
+    ``on_batch`` sees each batch; ``on_batches`` instead sees every batch read at once
+    together. ``child``, a child started earlier, is used if it fits; else (or if it died) a
+    new one.
     """
     if child is not None and not child.fits(jail, limits):
         child.close()
         child = None
     child = child or Child(jail, limits.tmp_mb)
-    return Supervision(child, request, limits, on_batch or (lambda _: None), should_cancel).run()
+    if on_batches is None:
+        each = on_batch or (lambda _: None)
+
+        def on_batches(records: list[dict[str, Any]]) -> None:
+            for record in records:
+                each(record)
+
+    return Supervision(child, request, limits, on_batches, should_cancel).run()
