@@ -240,11 +240,6 @@ def cancel_requested(db: Session, run_id: int, attempt: int) -> bool:
     return row is None or row.status != RunStatus.RUNNING or row.attempt != attempt or row.cancel_requested
 
 
-def record_batch(db: Session, run_id: int, attempt: int, record: dict[str, Any], index: int) -> bool:
-    """Store one batch of this attempt (and beat the heart); False if the attempt lost the run."""
-    return record_batches(db, run_id, attempt, [(index, record)])
-
-
 def record_batches(db: Session, run_id: int, attempt: int,
                    records: Sequence[tuple[int, dict[str, Any]]]) -> bool:
     """Store batches of this attempt, each with its index in its repetition, in one go (and beat

@@ -233,7 +233,7 @@ def test_a_live_run_is_not_taken_from_its_worker(db: Session) -> None:
 def test_a_run_with_a_stale_heartbeat_is_taken_over_without_its_batches(db: Session) -> None:
     run = new_test_run(db)
     first = claimed(db, run.id, worker="host:1")
-    assert service.record_batch(db, run.id, first.attempt, batch_record(), 0)
+    assert service.record_batches(db, run.id, first.attempt, [(0, batch_record())])
     db.commit()
     go_silent(db, run.id)
     second = claim(db, run.id, worker="host:2")
@@ -244,7 +244,7 @@ def test_a_run_with_a_stale_heartbeat_is_taken_over_without_its_batches(db: Sess
 def test_a_run_whose_worker_died_is_taken_over_however_fresh_its_heartbeat(db: Session) -> None:
     run = new_test_run(db)
     first = claimed(db, run.id, worker="host:1")
-    assert service.record_batch(db, run.id, first.attempt, batch_record(), 0)
+    assert service.record_batches(db, run.id, first.attempt, [(0, batch_record())])
     db.commit()
     second = claim(db, run.id, worker="host:2", worker_alive=dead)
     assert second is not None and second.attempt == 2
@@ -286,7 +286,7 @@ def test_a_cancelled_run_queued_again_by_the_sweep_ends_cancelled_at_its_next_cl
     assert stored(db, run.id).status == RunStatus.CANCELLED
 
 
-# record_batch, owns, cancel_requested, finish_run
+# record_batches, owns, cancel_requested, finish_run
 
 
 def test_the_owner_records_batches_and_its_heartbeat(db: Session) -> None:
@@ -294,13 +294,24 @@ def test_the_owner_records_batches_and_its_heartbeat(db: Session) -> None:
     owner = claimed(db, run.id)
     go_silent(db, run.id)
     record = batch_record(repetition=0, score=-3.25, games=200)
-    assert service.record_batch(db, run.id, owner.attempt, record, 4)
+    assert service.record_batches(db, run.id, owner.attempt, [(4, record)])
     db.commit()
     batch = db.scalars(select(RunBatch).where(RunBatch.run_id == run.id)).one()
     assert (batch.repetition, batch.index, batch.games, batch.score) == (0, 4, 200, -3.25)
     assert abs(batch.emitted_at.timestamp() - record["t"]) < 1e-3
     heartbeat = stored(db, run.id).heartbeat_at
     assert heartbeat is not None and heartbeat > utcnow() - timedelta(seconds=STALE)
+
+
+def test_batches_read_together_are_stored_together(db: Session) -> None:
+    run = new_test_run(db)
+    owner = claimed(db, run.id)
+    records = [(i, batch_record(score=float(i), games=100 * (i + 1))) for i in range(3)]
+    assert service.record_batches(db, run.id, owner.attempt, records)
+    db.commit()
+    rows = db.scalars(select(RunBatch).where(RunBatch.run_id == run.id).order_by(RunBatch.index)).all()
+    assert [(b.index, b.games, b.score) for b in rows] == [(0, 100, 0.0), (1, 200, 1.0), (2, 300, 2.0)]
+    assert len({b.stored_at for b in rows}) == 1
 
 
 def test_the_owner_owns_the_run_until_a_cancel_is_requested(db: Session) -> None:
@@ -322,7 +333,7 @@ def test_an_old_attempt_can_write_nothing_after_a_takeover(db: Session) -> None:
     new = claimed(db, run.id, worker="host:2")
     assert not service.owns(db, run.id, old.attempt)
     assert service.cancel_requested(db, run.id, old.attempt)
-    assert not service.record_batch(db, run.id, old.attempt, batch_record(), 0)
+    assert not service.record_batches(db, run.id, old.attempt, [(0, batch_record())])
     assert not service.finish_run(db, run.id, old.attempt, Ending(RunStatus.SUCCEEDED, fake_result([1.0])))
     db.commit()
     now = stored(db, run.id)

@@ -77,6 +77,7 @@ def cache_env() -> dict[str, str]:
     return {"SASSLAB_NUMBA_CACHE": str(numba_cache_base()), "SASSLAB_NUMBA_CACHE_READONLY": "1"}
 
 
+@cache
 def numba_cache_base() -> Path:
     """The compile cache's base folder (the engine adds a folder per engine version)."""
     from app.rl.agents.jit import cache_dir
