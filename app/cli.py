@@ -105,8 +105,8 @@ def progress_bar(request: RunRequest, where: str) -> tuple[Progress, Any]:
 def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
     """Run the request in the sandbox (as workers do), with a progress bar; the result record."""
     # The command line composes the engine and the sandbox; the web side never imports worker.
+    from app.rl.limits import limits_for
     from worker.sandbox.jail import SandboxUnavailable, find_jail
-    from worker.sandbox.limits import limits_for
     from worker.sandbox.supervisor import run_sandboxed
 
     try:

@@ -20,10 +20,10 @@ from app.core.config import get_settings
 from app.core.db import upgrade
 from app.jobs import sender
 from app.models import RunBatch
+from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
 from app.runs import service
 from worker import runner
-from worker.sandbox.limits import limits_for
 
 Log = Callable[[str], None]
 

@@ -16,9 +16,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from app.rl.limits import limits_for
 from app.rl.runs import RunRequest, stream
 from worker.sandbox.jail import Jail, find_jail
-from worker.sandbox.limits import limits_for
 from worker.sandbox.supervisor import Child, run_sandboxed
 
 Log = Callable[[str], None]

@@ -28,8 +28,8 @@ _stop_sweeping = threading.Event()
 @worker_process_init.connect
 def _prepare_pool_process(**_: Any) -> None:
     """Fresh database connections (not the parent's), and a sandbox child ready for the first run."""
+    from app.rl.limits import limits_for
     from worker.runner import forget_connections, keep_spare
-    from worker.sandbox.limits import limits_for
 
     forget_connections()
     keep_spare(limits_for("default", "default").tmp_mb)

@@ -23,10 +23,10 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.core.config import Settings, get_settings
 from app.core.db import make_engine, make_session_factory
 from app.models.run import RunStatus
+from app.rl.limits import Limits
 from app.runs import service
 from app.runs.service import Claim, Ending
 from worker.sandbox.jail import Jail, find_jail
-from worker.sandbox.limits import Limits
 from worker.sandbox.supervisor import Child, Outcome, internal_error, limit_error, run_sandboxed
 
 log = logging.getLogger("sasslab.runner")

@@ -21,11 +21,11 @@ from app.core.db import make_session_factory, utcnow
 from app.jobs import Job
 from app.models import Evaluation, Run, RunBatch, RunStatus
 from app.models.run import EvaluationStatus, RunKind
+from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
 from app.rl.version import engine_version
 from app.runs import service
 from app.runs.service import Claim, Ending
-from worker.sandbox.limits import limits_for
 
 pytestmark = pytest.mark.db
 

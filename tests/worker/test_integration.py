@@ -18,10 +18,10 @@ import pytest
 
 from app.jobs import send
 from app.models import Evaluation, Run
+from app.rl.limits import limits_for
 from app.rl.runs import RunRequest, stream
 from app.runs import service
 from tests.worker.cluster import SASSLAB, Cluster, Redis, children, cluster, wait_until
-from worker.sandbox.limits import limits_for
 
 pytestmark = [
     pytest.mark.db,

@@ -20,8 +20,8 @@ from collections.abc import Callable
 from types import FrameType
 from typing import Any, BinaryIO
 
+from app.rl.limits import Limits
 from worker.sandbox import guard, seccomp
-from worker.sandbox.limits import Limits
 from worker.sandbox.protocol import encode
 
 PARTICIPANT_FILE = "agent.py"

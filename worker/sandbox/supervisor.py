@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.rl.domains.registry import get_domain
+from app.rl.limits import Limits
 from app.rl.protocols import get_procedure
 from worker.sandbox.jail import Jail
-from worker.sandbox.limits import Limits
 from worker.sandbox.protocol import ProtocolViolation, StreamCheck, decode, new_key
 
 GRACE_SECONDS = 2.0

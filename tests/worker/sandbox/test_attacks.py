@@ -24,11 +24,11 @@ from typing import Any
 
 import pytest
 
+from app.rl.limits import limits_for
 from app.rl.runs import RunRequest, stream
 from app.rl.warmup import warm_all
 from worker.sandbox import jail as jail_module
 from worker.sandbox.jail import PROJECT, UNSANDBOXED_SETTING, WORK, Jail, SandboxUnavailable, find_jail
-from worker.sandbox.limits import limits_for
 from worker.sandbox.supervisor import Outcome, run_sandboxed
 
 pytestmark = [

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from worker.sandbox.limits import Limits, limits_for
+from app.rl.limits import Limits, limits_for
 from worker.sandbox.protocol import MAX_LINE_BYTES, ProtocolViolation, StreamCheck, decode, encode
 
 KEY = "k" * 32
