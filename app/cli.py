@@ -267,3 +267,14 @@ def worker(concurrency: int | None, loglevel: str) -> None:
                         "--pool=prefork", f"--loglevel={loglevel}", "-Q", QUEUE,
                         "-n", f"sasslab-{os.getpid()}@%h", "--without-gossip", "--without-mingle",
                         "--without-heartbeat"])
+
+
+def add_platform_commands() -> None:
+    """The web platform's commands, kept in their own module."""
+    from app.platform_cli import COMMANDS
+
+    for command in COMMANDS:
+        main.add_command(command)
+
+
+add_platform_commands()

@@ -43,6 +43,24 @@ class Settings(BaseSettings):
     requeue_queued_after_seconds: float = Field(default=120.0, gt=0)
     """REQUEUE_QUEUED_AFTER_SECONDS: a run queued this long without starting is sent again."""
 
+    secret_key: str | None = Field(default=None, alias="SASSLAB_SECRET_KEY", repr=False)
+    """SASSLAB_SECRET_KEY: signs participants' and researchers' cookies; None means a key
+    generated once and kept in data_dir/secret_key."""
+    base_url: str = Field(default="http://127.0.0.1:8000", alias="SASSLAB_BASE_URL")
+    """SASSLAB_BASE_URL: the address participants reach, used in printed links."""
+    code_max_bytes: int = Field(default=65_536, ge=1024)
+    """CODE_MAX_BYTES: the largest participant file accepted."""
+    runs_per_minute: int = Field(default=6, ge=1)
+    """RUNS_PER_MINUTE: test runs one participant may start in a minute."""
+    saves_per_minute: int = Field(default=120, ge=1)
+    """SAVES_PER_MINUTE: autosaves one participant may make in a minute."""
+    joins_per_minute: int = Field(default=20, ge=1)
+    """JOINS_PER_MINUTE: code or login attempts one address may make in a minute."""
+    deadline_sweep_seconds: float = Field(default=2.0, gt=0)
+    """DEADLINE_SWEEP_SECONDS: how often the scheduler submits sessions past their deadline."""
+    secure_cookies: bool = Field(default=False, alias="SASSLAB_SECURE_COOKIES")
+    """SASSLAB_SECURE_COOKIES: send cookies over HTTPS only (set it behind TLS)."""
+
     @field_validator("data_dir")
     @classmethod
     def _absolute_data_dir(cls, value: Path) -> Path:

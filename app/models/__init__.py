@@ -1,15 +1,37 @@
 """The platform's tables, one module per aggregate; importing this package registers them all."""
 
 from app.models.base import Base, UTCDateTime
+from app.models.event import AuditEvent, PageEvent
+from app.models.participant import Consent, Demographics, Participant
+from app.models.questionnaire import LikertAnswer, TlxResponse
+from app.models.researcher import Researcher, Role
 from app.models.run import Evaluation, EvaluationStatus, Run, RunBatch, RunKind, RunStatus
+from app.models.session import CodeSnapshot, SessionStatus, SnapshotReason, StudySession, Submission
+from app.models.study import Study, StudyVersion
 
 __all__ = [
+    "AuditEvent",
     "Base",
+    "CodeSnapshot",
+    "Consent",
+    "Demographics",
     "Evaluation",
     "EvaluationStatus",
+    "LikertAnswer",
+    "PageEvent",
+    "Participant",
+    "Researcher",
+    "Role",
     "Run",
     "RunBatch",
     "RunKind",
     "RunStatus",
+    "SessionStatus",
+    "SnapshotReason",
+    "Study",
+    "StudySession",
+    "StudyVersion",
+    "Submission",
+    "TlxResponse",
     "UTCDateTime",
 ]

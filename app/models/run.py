@@ -80,8 +80,9 @@ class Evaluation(Base):
     source: Mapped[str | None] = mapped_column(Text)
     source_sha256: Mapped[str | None] = mapped_column(String(64))
     engine_version: Mapped[str] = mapped_column(String(64))
-    submission_id: Mapped[int | None] = mapped_column(index=True)
-    """The submission evaluated; its foreign key comes with the submissions table."""
+    submission_id: Mapped[int | None] = mapped_column(
+        ForeignKey("submissions.id", ondelete="SET NULL"), index=True)
+    """The submission evaluated, if any (a reference agent has none)."""
     result: Mapped[dict[str, Any] | None] = mapped_column(json_type())
     """The aggregate over the repetitions."""
     error_message: Mapped[str | None] = mapped_column(Text)
@@ -114,8 +115,8 @@ class Run(Base):
     id: Mapped[int] = mapped_column(primary_key=True)
     kind: Mapped[str] = mapped_column(String(16))
     status: Mapped[str] = mapped_column(String(16), default=RunStatus.QUEUED.value)
-    session_id: Mapped[int | None]
-    """The participant's session; its foreign key comes with the sessions table."""
+    session_id: Mapped[int | None] = mapped_column(ForeignKey("sessions.id", ondelete="CASCADE"))
+    """The participant's session of a test run."""
     evaluation_id: Mapped[int | None] = mapped_column(ForeignKey("evaluations.id", ondelete="CASCADE"))
     repetition: Mapped[int | None]
     """Which repetition of the evaluation this run is, from 0."""

@@ -19,7 +19,9 @@ from tests.app.factories import make_batch, make_run
 
 pytestmark = pytest.mark.db
 
-TABLES = {"alembic_version", "evaluations", "runs", "run_batches"}
+TABLES = {"alembic_version", "evaluations", "runs", "run_batches", "researchers", "studies",
+          "study_versions", "participants", "consents", "demographics", "sessions", "code_snapshots",
+          "submissions", "tlx_responses", "likert_answers", "page_events", "audit_events"}
 
 
 def current_revision(url: str) -> str | None:
@@ -94,7 +96,8 @@ def test_constraint_names_follow_the_convention(migrated_url: str) -> None:
         uniques = {uq["name"] for table in tables for uq in inspector.get_unique_constraints(table)}
         checks = {ck["name"] for table in tables for ck in inspector.get_check_constraints(table)}
         indexes = {ix["name"] for table in tables for ix in inspector.get_indexes(table)} - uniques
-        assert foreign_keys == {"fk_runs_evaluation_id_evaluations", "fk_run_batches_run_id_runs"}
+        assert foreign_keys == {"fk_runs_evaluation_id_evaluations", "fk_run_batches_run_id_runs",
+                                "fk_runs_session_id_sessions", "fk_evaluations_submission_id_submissions"}
         assert uniques == {"uq_runs_evaluation_id_repetition", "uq_run_batches_run_id_repetition_index"}
         assert checks == {"ck_evaluations_status", "ck_runs_kind", "ck_runs_status"}
         assert indexes == {
@@ -126,7 +129,9 @@ def test_upgrade_without_a_url_migrates_the_configured_database(
 def test_offline_mode_writes_the_sql(database_url: str) -> None:
     config = alembic_config(database_url)
     config.output_buffer = io.StringIO()
-    command.upgrade(config, "head", sql=True)
+    # SQLite adds a foreign key by copying the table (0002), which needs a live database.
+    target = "0001" if database_url.startswith("sqlite") else "head"
+    command.upgrade(config, target, sql=True)
     sql = config.output_buffer.getvalue()
     assert "CREATE TABLE run_batches" in sql
     assert table_names(database_url) <= {"alembic_version"}

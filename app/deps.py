@@ -1,0 +1,67 @@
+"""Request dependencies: the database session (committed at the edge) and who is asking."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from sqlalchemy.orm import Session
+
+from app.core.config import Settings
+from app.models import Participant, Researcher
+
+
+class NotSignedIn(Exception):
+    """The request needs a participant (or researcher) the browser has not signed in as."""
+
+    def __init__(self, login: str) -> None:
+        super().__init__(login)
+        self.login = login
+
+
+def get_db(request: Request) -> Iterator[Session]:
+    """A database session for the request, committed when the endpoint returns without error."""
+    with request.app.state.sessions() as db:
+        try:
+            yield db
+            db.commit()
+        except BaseException:
+            db.rollback()
+            raise
+
+
+# scope="function": the commit happens before the response is sent, so the browser's next
+# request always sees what this one wrote.
+DbDep = Annotated[Session, Depends(get_db, scope="function")]
+
+
+def get_settings_dep(request: Request) -> Settings:
+    """The app's settings."""
+    settings: Settings = request.app.state.settings
+    return settings
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings_dep)]
+
+
+def current_participant(request: Request, db: DbDep) -> Participant:
+    """The participant this browser signed in as, by link or code."""
+    participant_id = request.session.get("participant_id")
+    participant = db.get(Participant, participant_id) if isinstance(participant_id, int) else None
+    if participant is None:
+        raise NotSignedIn("/join")
+    return participant
+
+
+def current_researcher(request: Request, db: DbDep) -> Researcher:
+    """The researcher signed in on this browser."""
+    researcher_id = request.session.get("researcher_id")
+    researcher = db.get(Researcher, researcher_id) if isinstance(researcher_id, int) else None
+    if researcher is None:
+        raise NotSignedIn("/researcher/login")
+    return researcher
+
+
+CurrentParticipant = Annotated[Participant, Depends(current_participant)]
+CurrentResearcher = Annotated[Researcher, Depends(current_researcher)]

@@ -1,0 +1,338 @@
+"""The timed session editor: its clock, autosaves, static checks, test runs and submission.
+
+Functions take the database session first and never commit; the request (or the deadline
+scheduler) commits. A submission is a conditional UPDATE of the session's status, so the
+participant's click, the scheduler and a second web process can race without a double.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import random
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import func, select, update
+from sqlalchemy.orm import Session
+
+from app.core.config import Settings
+from app.core.db import PROJECT_ROOT, utcnow
+from app.core.errors import Conflict, TooMany
+from app.models import (
+    AuditEvent,
+    CodeSnapshot,
+    PageEvent,
+    Participant,
+    Run,
+    RunBatch,
+    SessionStatus,
+    SnapshotReason,
+    StudySession,
+    Submission,
+)
+from app.models.run import RunKind
+from app.rl.domains.registry import get_domain
+from app.rl.hooks import HookError, check_source
+from app.rl.limits import limits_for
+from app.rl.runs import RunRequest
+from app.runs.service import ACTIVE, cancel_session_runs, create_test_run, updated
+from app.studies.schemas import Group, StudyFile
+
+TEMPLATES_DIR = PROJECT_ROOT / "study_assets" / "templates"
+BASELINES_DIR = PROJECT_ROOT / "study_assets" / "baselines"
+DEADLINE_GRACE_SECONDS = 5.0
+"""Saves still land this long after the deadline (the browser's last save is on its way)."""
+CONDITION_TITLES = {"QA": "Abstraction", "QR": "Reward shaping", "QS": "Similarities",
+                    "QRS": "Shaping and similarities", "Q": "Baseline"}
+
+
+@dataclass(frozen=True)
+class StaticError:
+    """A mistake found without running the code, with its line."""
+
+    kind: str
+    message: str
+    line: int | None
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain data for the page."""
+        return {"kind": self.kind, "message": self.message, "line": self.line}
+
+
+def template_path(domain_id: str, condition: str, tile_coding: bool = False) -> Path:
+    """The file a participant starts from."""
+    name = "QA_tiles" if tile_coding and condition == "QA" else condition
+    return TEMPLATES_DIR / get_domain(domain_id).name / f"{name}.py"
+
+
+def template_source(domain_id: str, condition: str, tile_coding: bool = False) -> str:
+    """The starting file's text."""
+    return template_path(domain_id, condition, tile_coding).read_text(encoding="utf-8")
+
+
+def sha256(text: str) -> str:
+    """The hex SHA-256 of a text."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def start_editing(session: StudySession, now: datetime | None = None) -> None:
+    """Open the editor: the clock starts the first time only."""
+    if session.status not in (SessionStatus.WAITING, SessionStatus.OPEN):
+        return
+    now = now or utcnow()
+    session.status = SessionStatus.EDITING.value
+    session.started_at = now
+    if session.time_limit_seconds is not None:
+        session.deadline_at = now + timedelta(seconds=session.time_limit_seconds)
+
+
+def remaining_seconds(session: StudySession, now: datetime | None = None) -> float | None:
+    """Seconds left on the clock (frozen while paused); None without a time limit."""
+    if session.deadline_at is None:
+        return None
+    at = session.paused_at or now or utcnow()
+    return max(0.0, (session.deadline_at - at).total_seconds())
+
+
+def accepts_code(session: StudySession, now: datetime) -> bool:
+    """True while the session takes saves: editing, and not past the deadline's grace."""
+    if session.status != SessionStatus.EDITING:
+        return False
+    if session.deadline_at is None or session.paused_at is not None:
+        return True
+    return now <= session.deadline_at + timedelta(seconds=DEADLINE_GRACE_SECONDS)
+
+
+def check_size(source: str, settings: Settings) -> None:
+    """Refuse code over the size cap, saying how large it is and what is allowed."""
+    size = len(source.encode())
+    if size > settings.code_max_bytes:
+        raise ValueError(f"Your code is {size:,} bytes; the limit is {settings.code_max_bytes:,} "
+                         "bytes. Remove something (large tables or data) and try again.")
+
+
+def last_snapshot(db: Session, session_id: int) -> CodeSnapshot | None:
+    """The most recent saved code of the session."""
+    return db.scalar(select(CodeSnapshot).where(CodeSnapshot.session_id == session_id)
+                     .order_by(CodeSnapshot.id.desc()).limit(1))
+
+
+def save_code(db: Session, session: StudySession, source: str, seq: int, reason: SnapshotReason,
+              settings: Settings, now: datetime | None = None) -> CodeSnapshot | None:
+    """Store the code if it is new; an autosave older than the last stored is ignored.
+
+    Raises Conflict once the session no longer takes code, ValueError over the size cap.
+    """
+    now = now or utcnow()
+    check_size(source, settings)
+    if not accepts_code(session, now):
+        raise Conflict("This session has been submitted; your last saved code was kept.", "/s/tlx")
+    if reason == SnapshotReason.AUTOSAVE and seq <= session.last_seq:
+        return None
+    session.last_seq = max(session.last_seq, seq)
+    previous = last_snapshot(db, session.id)
+    if previous is not None and previous.source == source and reason == SnapshotReason.AUTOSAVE:
+        return previous
+    snapshot = CodeSnapshot(session_id=session.id, seq=seq, reason=reason.value, source=source,
+                            sha256=sha256(source), saved_at=now)
+    db.add(snapshot)
+    db.flush()
+    return snapshot
+
+
+def current_source(db: Session, session: StudySession, group: Group) -> str:
+    """The code to show: the last saved, or the template."""
+    snapshot = last_snapshot(db, session.id)
+    if snapshot is not None:
+        return snapshot.source
+    return template_source(session.domain, session.condition, group.tile_coding)
+
+
+def static_check(source: str, condition: str, tile_coding: bool) -> StaticError | None:
+    """Syntax, the required functions and their parameters, without running anything."""
+    try:
+        check_source(source, condition, tile_coding)
+    except HookError as error:
+        return StaticError(error.kind, error.message, error.line)
+    except (RecursionError, MemoryError, ValueError):
+        return StaticError("syntax", "This file is too deeply nested to read.", None)
+    return None
+
+
+def check_run_rate(db: Session, session: StudySession, settings: Settings, now: datetime) -> None:
+    """Refuse a run beyond the participant's per-minute allowance (counted in the database,
+    so every web process shares it)."""
+    since = now - timedelta(seconds=60)
+    times = db.scalars(select(Run.queued_at).where(Run.session_id == session.id, Run.queued_at > since)
+                       .order_by(Run.queued_at)).all()
+    if len(times) >= settings.runs_per_minute:
+        wait = max(1.0, (times[0] + timedelta(seconds=60) - now).total_seconds())
+        raise TooMany(f"You have started {len(times)} runs in the last minute; "
+                      f"wait {wait:.0f} s before the next.", wait)
+
+
+def run_request(session: StudySession, study: StudyFile, group: Group, source: str) -> RunRequest:
+    """The participant's test run: the study's test procedure, a fresh seed, a replay at the end."""
+    return RunRequest(domain=session.domain, condition=session.condition, source=source,
+                      protocol=study.procedures.test, seed=random.SystemRandom().randrange(2**31),
+                      tile_coding=group.tile_coding, options=dict(group.options), replay=True)
+
+
+def start_run(db: Session, session: StudySession, study: StudyFile, group: Group, source: str,
+              seq: int, settings: Settings, now: datetime | None = None) -> Run | StaticError:
+    """Save, check statically, then queue a sandboxed test run (cancelling the session's last)."""
+    now = now or utcnow()
+    save_code(db, session, source, seq, SnapshotReason.RUN, settings, now)
+    error = static_check(source, session.condition, group.tile_coding)
+    if error is not None:
+        return error
+    check_run_rate(db, session, settings, now)
+    request = run_request(session, study, group, source)
+    limits = limits_for(session.domain, request.protocol).as_dict()
+    return create_test_run(db, request, limits, session_id=session.id)
+
+
+def submit(db: Session, session: StudySession, participant: Participant, automatic: bool,
+           now: datetime | None = None) -> Submission | None:
+    """Submit the session's last saved code; None if it was already submitted."""
+    now = now or utcnow()
+    changed = updated(db, update(StudySession)
+                      .where(StudySession.id == session.id, StudySession.status == SessionStatus.EDITING)
+                      .values(status=SessionStatus.SUBMITTED.value, submitted_at=now,
+                              auto_submitted=automatic))
+    if not changed:
+        return None
+    db.refresh(session)
+    snapshot = last_snapshot(db, session.id)
+    source = snapshot.source if snapshot is not None else template_source(session.domain, session.condition)
+    submission = Submission(session_id=session.id, snapshot_id=snapshot.id if snapshot else None,
+                            source=source, sha256=sha256(source), automatic=automatic, submitted_at=now)
+    db.add(submission)
+    cancel_session_runs(db, session.id)
+    db.execute(update(PageEvent).where(PageEvent.participant_id == participant.id,
+                                       PageEvent.session_id == session.id, PageEvent.page == "editor",
+                                       PageEvent.submitted_at.is_(None)).values(submitted_at=now))
+    if participant.page == "editor":
+        participant.page = "tlx"
+    if automatic:
+        db.add(AuditEvent(actor="scheduler", action="auto_submit", participant_id=participant.id,
+                          session_id=session.id, study_version_id=participant.study_version_id,
+                          reason="the deadline passed"))
+    db.flush()
+    return submission
+
+
+def submit_due_sessions(db: Session, now: datetime | None = None) -> list[int]:
+    """Submit every running session past its deadline and grace; their ids."""
+    now = now or utcnow()
+    cutoff = now - timedelta(seconds=DEADLINE_GRACE_SECONDS)
+    due = db.scalars(select(StudySession).where(StudySession.status == SessionStatus.EDITING,
+                                                StudySession.deadline_at <= cutoff,
+                                                StudySession.paused_at.is_(None))).all()
+    done = []
+    for session in due:
+        participant = db.get_one(Participant, session.participant_id)
+        if submit(db, session, participant, automatic=True, now=now) is not None:
+            done.append(session.id)
+    return done
+
+
+def submit_if_due(db: Session, session: StudySession, participant: Participant,
+                  now: datetime | None = None) -> bool:
+    """Submit this session now if its deadline and grace have passed (a request found it late)."""
+    now = now or utcnow()
+    if session.status != SessionStatus.EDITING or accepts_code(session, now):
+        return False
+    return submit(db, session, participant, automatic=True, now=now) is not None
+
+
+def pause(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
+    """Stop the session's clock, with the reason in the audit log."""
+    if session.paused_at is not None or session.status != SessionStatus.EDITING:
+        raise Conflict("Only a running clock can be paused.")
+    session.paused_at = now or utcnow()
+    audit(db, session, actor, "pause", reason)
+
+
+def resume(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
+    """Restart a paused clock; the deadline moves on by the pause's length."""
+    if session.paused_at is None:
+        raise Conflict("The clock is not paused.")
+    now = now or utcnow()
+    paused = (now - session.paused_at).total_seconds()
+    session.paused_seconds += paused
+    if session.deadline_at is not None:
+        session.deadline_at += timedelta(seconds=paused)
+    session.paused_at = None
+    audit(db, session, actor, "resume", reason, {"paused_seconds": paused})
+
+
+def extend(db: Session, session: StudySession, actor: str, minutes: float, reason: str) -> None:
+    """Give the session more time, with the reason in the audit log."""
+    if session.status != SessionStatus.EDITING or session.deadline_at is None:
+        raise Conflict("Only a running, timed session can be extended.")
+    if not 0 < minutes <= 600:
+        raise ValueError("Extend by more than 0 and at most 600 minutes.")
+    session.deadline_at += timedelta(minutes=minutes)
+    audit(db, session, actor, "extend", reason, {"minutes": minutes})
+
+
+def audit(db: Session, session: StudySession, actor: str, action: str, reason: str,
+          detail: dict[str, Any] | None = None) -> None:
+    """One audit event about a session."""
+    if not reason.strip():
+        raise ValueError("Give a reason: it goes into the audit log.")
+    participant = db.get_one(Participant, session.participant_id)
+    db.add(AuditEvent(actor=actor, action=action, participant_id=participant.id, session_id=session.id,
+                      study_version_id=participant.study_version_id, reason=reason.strip(), detail=detail))
+
+
+@cache
+def baseline_curve(domain_id: str, protocol: str) -> dict[str, list[float]]:
+    """The baseline Q agent's curve for the test procedure, from the study assets."""
+    path = BASELINES_DIR / f"{domain_id}-{protocol}.json"
+    if not path.exists():
+        return {"games": [], "score": []}
+    batches = json.loads(path.read_text())["batches"]
+    return {"games": [b["games"] for b in batches], "score": [b["score"] for b in batches]}
+
+
+def session_runs(db: Session, session_id: int) -> list[Run]:
+    """The session's test runs, oldest first."""
+    return list(db.scalars(select(Run).where(Run.session_id == session_id, Run.kind == RunKind.TEST)
+                           .order_by(Run.id)).all())
+
+
+def run_curve(db: Session, run_id: int) -> dict[str, list[float]]:
+    """A test run's stored points (its only repetition)."""
+    rows = db.execute(select(RunBatch.games, RunBatch.score).where(RunBatch.run_id == run_id)
+                      .order_by(RunBatch.repetition, RunBatch.index)).all()
+    return {"games": [row[0] for row in rows], "score": [row[1] for row in rows]}
+
+
+def run_error(run: Run) -> dict[str, Any] | None:
+    """What the participant sees of a run's error (never the platform's detail)."""
+    if run.error_kind is None:
+        return None
+    return {"kind": run.error_kind, "message": run.error_message, "line": run.error_line}
+
+
+def run_summary(db: Session, run: Run) -> dict[str, Any]:
+    """A run as the editor page shows it."""
+    return {"id": run.id, "status": run.status, **run_curve(db, run.id), "error": run_error(run),
+            "average": run.average, "asymptotic": run.asymptotic, "replay": has_replay(run)}
+
+
+def has_replay(run: Run) -> bool:
+    """True when the run's result carries a game to watch."""
+    return bool(run.result and run.result.get("replay"))
+
+
+def active_run_id(db: Session, session_id: int) -> int | None:
+    """The session's run still queued or running, if any."""
+    return db.scalar(select(func.max(Run.id)).where(Run.session_id == session_id,
+                                                    Run.status.in_(ACTIVE)))

@@ -1,0 +1,84 @@
+"""Participants (pseudonymous), their consent and their demographics."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import CheckConstraint, ForeignKey, String, Text, UniqueConstraint
+from sqlalchemy.orm import Mapped, mapped_column, relationship
+
+from app.core.db import utcnow
+from app.models.base import Base, json_type
+from app.models.run import one_of
+
+PAGES = ("consent", "demographics", "tutorial", "editor", "tlx", "likert", "wait", "done", "withdrawn")
+
+
+class Participant(Base):
+    """A participant of one study version, known only by a code; ``page`` is where they are."""
+
+    __tablename__ = "participants"
+    __table_args__ = (
+        CheckConstraint(one_of("page", PAGES), name="page"),
+        # The balancing counts enrolments per group and order.
+        UniqueConstraint("study_version_id", "enrolment"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    study_version_id: Mapped[int] = mapped_column(ForeignKey("study_versions.id"), index=True)
+    code: Mapped[str] = mapped_column(String(16), unique=True)
+    """The short pseudonymous code typed on a lab machine; also the pseudonym in exports."""
+    token_sha256: Mapped[str] = mapped_column(String(64), unique=True)
+    """Of the personal link's secret; the secret itself is never stored."""
+    enrolment: Mapped[int]
+    """1, 2, ... within the study version: the order of enrolment."""
+    group_key: Mapped[str] = mapped_column(String(64))
+    condition_order: Mapped[list[str]] = mapped_column(json_type())
+    """The conditions of sessions 1, 2, ... for this participant."""
+    order_index: Mapped[int]
+    """Which of the scheme's orders (permutation or Latin-square row) was assigned."""
+    page: Mapped[str] = mapped_column(String(16), default="consent")
+    session_number: Mapped[int] = mapped_column(default=1)
+    """The session the participant is in or waiting for."""
+    enrolled_at: Mapped[datetime] = mapped_column(default=utcnow)
+    withdrawn_at: Mapped[datetime | None]
+    last_seen_at: Mapped[datetime | None]
+
+    consent: Mapped[Consent | None] = relationship(back_populates="participant")
+    demographics: Mapped[Demographics | None] = relationship(back_populates="participant")
+
+
+class Consent(Base):
+    """A participant's consent: which text version they agreed to, and when."""
+
+    __tablename__ = "consents"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"),
+                                                unique=True)
+    version: Mapped[str] = mapped_column(String(64))
+    text_sha256: Mapped[str] = mapped_column(String(64))
+    agreed_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+    participant: Mapped[Participant] = relationship(back_populates="consent")
+
+
+class Demographics(Base):
+    """Asked once; every answer may be left blank (NULL)."""
+
+    __tablename__ = "demographics"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"),
+                                                unique=True)
+    age: Mapped[int | None]
+    gender: Mapped[str | None] = mapped_column(String(64))
+    degree: Mapped[str | None] = mapped_column(String(64))
+    major: Mapped[str | None] = mapped_column(String(255))
+    rl_experience: Mapped[str | None] = mapped_column(String(64))
+    extra: Mapped[dict[str, Any] | None] = mapped_column(json_type())
+    comment: Mapped[str | None] = mapped_column(Text)
+    submitted_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+    participant: Mapped[Participant] = relationship(back_populates="demographics")

@@ -1,0 +1,1 @@
+"""Researchers: accounts, sign-in and the study overview."""

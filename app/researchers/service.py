@@ -1,0 +1,63 @@
+"""Researcher accounts and what the overview shows of each study."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.core.db import utcnow
+from app.core.security import hash_password, verify_password
+from app.models import Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
+
+
+def create_researcher(db: Session, username: str, password: str, role: Role = Role.RESEARCHER) -> Researcher:
+    """A new account; ValueError if the name is taken or the password too short."""
+    if len(password) < 10:
+        raise ValueError("A password needs at least 10 characters.")
+    if db.scalar(select(Researcher.id).where(Researcher.username == username)) is not None:
+        raise ValueError(f"The username {username!r} is taken.")
+    researcher = Researcher(username=username, password_hash=hash_password(password), role=role.value)
+    db.add(researcher)
+    db.flush()
+    return researcher
+
+
+def set_password(db: Session, username: str, password: str, role: Role = Role.ADMINISTRATOR) -> Researcher:
+    """Create the account, or give an existing one this password."""
+    researcher = db.scalar(select(Researcher).where(Researcher.username == username))
+    if researcher is None:
+        return create_researcher(db, username, password, role)
+    researcher.password_hash = hash_password(password)
+    return researcher
+
+
+def authenticate(db: Session, username: str, password: str) -> Researcher | None:
+    """The researcher with these credentials, or None."""
+    researcher = db.scalar(select(Researcher).where(Researcher.username == username))
+    if researcher is None or not verify_password(password, researcher.password_hash):
+        return None
+    researcher.last_login_at = utcnow()
+    return researcher
+
+
+def overview(db: Session) -> list[dict[str, Any]]:
+    """Every study's latest version with its participants and where each of them is."""
+    studies = []
+    for study in db.scalars(select(Study).order_by(Study.id)).all():
+        version_ids = [v.id for v in study.versions]
+        participants = db.scalars(select(Participant).where(Participant.study_version_id.in_(version_ids))
+                                  .order_by(Participant.id)).all()
+        studies.append({"study": study, "versions": study.versions,
+                        "participants": [participant_row(db, p) for p in participants]})
+    return studies
+
+
+def participant_row(db: Session, participant: Participant) -> dict[str, Any]:
+    """One participant's line in the overview."""
+    session = db.scalar(select(StudySession).where(StudySession.participant_id == participant.id,
+                                                   StudySession.number == participant.session_number))
+    runs = 0 if session is None else db.scalar(select(func.count(Run.id)).where(Run.session_id == session.id))
+    return {"participant": participant, "session": session, "runs": runs,
+            "version": db.get(StudyVersion, participant.study_version_id)}

@@ -1,0 +1,99 @@
+"""The embedded platform in one process tree: web app and deadline scheduler, plus a worker.
+
+On first start it loads the bundled studies, creates a researcher account and two demo
+participants, and keeps their credentials (owner-only) in the data folder so that every
+later start prints the same ones.
+"""
+
+from __future__ import annotations
+
+import json
+import secrets
+import subprocess
+import sys
+from dataclasses import dataclass
+
+from sqlalchemy.orm import Session
+
+from app.core.config import Settings
+from app.core.db import make_engine, make_session_factory, upgrade
+from app.core.security import write_private
+from app.models import Role, StudyVersion
+from app.participation.service import enrol
+from app.researchers.service import set_password
+from app.studies.schemas import STUDIES_DIR
+from app.studies.service import latest_version, load_study_path
+
+DEMO_SLUG = "demo"
+RESEARCHER = "researcher"
+DEMO_PARTICIPANTS = 2
+
+
+@dataclass(frozen=True)
+class Welcome:
+    """What the person who started the platform needs: where it is and how to get in."""
+
+    url: str
+    username: str
+    password: str
+    participant_links: list[str]
+    participant_codes: list[str]
+
+
+def participant_link(settings: Settings, token: str) -> str:
+    """A participant's personal link."""
+    return f"{settings.base_url.rstrip('/')}/join/{token}"
+
+
+def prepare(settings: Settings) -> Welcome:
+    """Migrate, load the bundled studies, and make sure the demo accounts exist."""
+    upgrade(settings.effective_database_url)
+    sessions = make_session_factory(make_engine(settings.effective_database_url))
+    with sessions() as db, db.begin():
+        for path in sorted(STUDIES_DIR.glob("*.toml")):
+            load_study_path(db, path)
+        password = researcher_password(db, settings)
+        links, codes = demo_participants(db, settings)
+    return Welcome(settings.base_url, RESEARCHER, password, links, codes)
+
+
+def researcher_password(db: Session, settings: Settings) -> str:
+    """The demo researcher's password: made once, kept in the data folder."""
+    path = settings.data_dir / "researcher-password"
+    if path.exists():
+        return path.read_text().strip()
+    password = secrets.token_urlsafe(12)
+    set_password(db, RESEARCHER, password, Role.ADMINISTRATOR)
+    write_private(path, password)
+    return password
+
+
+def demo_participants(db: Session, settings: Settings) -> tuple[list[str], list[str]]:
+    """Links and codes of the demo study's two participants, enrolled on first start."""
+    path = settings.data_dir / "demo-participants.json"
+    if path.exists():
+        saved = json.loads(path.read_text())
+        return saved["links"], saved["codes"]
+    version = latest_version(db, DEMO_SLUG)
+    if version is None:
+        raise RuntimeError(f"the demo study is missing from {STUDIES_DIR}")
+    enrolled = enrol(db, version, DEMO_PARTICIPANTS)
+    links = [participant_link(settings, e.token) for e in enrolled]
+    codes = [e.participant.code for e in enrolled]
+    write_private(path, json.dumps({"links": links, "codes": codes}))
+    return links, codes
+
+
+def start_worker(concurrency: int) -> subprocess.Popen[bytes]:
+    """A `sasslab worker` process beside the web app (same settings, same environment)."""
+    command = [sys.executable, "-c", "from app.cli import main; main()", "worker",
+               f"--concurrency={concurrency}", "--loglevel=warning"]
+    return subprocess.Popen(command)
+
+
+def enrolled_version(db: Session, slug: str) -> StudyVersion:
+    """The newest version of a study, or ValueError naming the loaded ones."""
+    version = latest_version(db, slug)
+    if version is None:
+        raise ValueError(f"no study {slug!r} is loaded; load it with `sasslab study load FILE`")
+    return version

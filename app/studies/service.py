@@ -1,0 +1,69 @@
+"""Loading study files into versions, and reading a version back as a validated study."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.core.db import utcnow
+from app.models import Study, StudyVersion
+from app.studies.schemas import StudyFile, parse_study
+
+
+def definition_sha256(study: StudyFile) -> str:
+    """A fingerprint of what a study means (comments and layout of the file do not count)."""
+    canonical = json.dumps(study.as_dict(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def load_study(db: Session, text: str, source: str = "study file") -> StudyVersion:
+    """The version holding this study file: an existing one if unchanged, else a new one.
+
+    Raises StudyFileError, listing every problem, when the file is not a valid study.
+    """
+    study_file = parse_study(text, source)
+    study = db.scalar(select(Study).where(Study.slug == study_file.slug))
+    if study is None:
+        study = Study(slug=study_file.slug, title=study_file.title)
+        db.add(study)
+        db.flush()
+    digest = definition_sha256(study_file)
+    existing = db.scalar(select(StudyVersion).where(StudyVersion.study_id == study.id,
+                                                    StudyVersion.sha256 == digest))
+    if existing is not None:
+        return existing
+    number = (db.scalar(select(func.max(StudyVersion.number))
+                        .where(StudyVersion.study_id == study.id)) or 0) + 1
+    study.title = study_file.title
+    version = StudyVersion(study_id=study.id, number=number, definition=study_file.as_dict(),
+                           source=text, sha256=digest)
+    db.add(version)
+    db.flush()
+    return version
+
+
+def load_study_path(db: Session, path: str | Path) -> StudyVersion:
+    """``load_study`` for a file on disk."""
+    path = Path(path)
+    return load_study(db, path.read_text(encoding="utf-8"), path.name)
+
+
+def latest_version(db: Session, slug: str) -> StudyVersion | None:
+    """The newest version of the study ``slug``."""
+    return db.scalar(select(StudyVersion).join(Study).where(Study.slug == slug)
+                     .order_by(StudyVersion.number.desc()).limit(1))
+
+
+def study_of(version: StudyVersion) -> StudyFile:
+    """The version's study file, validated again (it was valid when stored)."""
+    return StudyFile.model_validate(version.definition)
+
+
+def freeze(version: StudyVersion) -> None:
+    """Mark the version frozen: participants are enrolled under it from now on."""
+    if version.frozen_at is None:
+        version.frozen_at = utcnow()
