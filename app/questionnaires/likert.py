@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from app.questionnaires.schemas import FormErrors, LikertItemLike, LikertValue
+from app.core.errors import FormErrors
+from app.questionnaires.schemas import LikertItemLike, LikertValue
 
 ITEM_VALUES = range(1, 11)
 """The answers an item offers, 1 at its left anchor to 10 at its right."""

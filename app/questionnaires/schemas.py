@@ -6,14 +6,6 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 
-class FormErrors(ValueError):
-    """A posted questionnaire that cannot be stored; errors maps each wrong field to a plain message."""
-
-    def __init__(self, errors: dict[str, str]) -> None:
-        super().__init__("; ".join(f"{field}: {message}" for field, message in errors.items()))
-        self.errors = errors
-
-
 class LikertItemLike(Protocol):
     """What a Likert item needs to be shown and stored (the study file's LikertItem has it)."""
 

@@ -7,7 +7,8 @@ import random
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from app.questionnaires.schemas import FormErrors, PairChoice, TlxAnswers
+from app.core.errors import FormErrors
+from app.questionnaires.schemas import PairChoice, TlxAnswers
 
 
 @dataclass(frozen=True)

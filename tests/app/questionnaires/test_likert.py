@@ -6,8 +6,9 @@ from dataclasses import dataclass
 
 import pytest
 
+from app.core.errors import FormErrors
 from app.questionnaires import likert
-from app.questionnaires.schemas import FormErrors, LikertValue
+from app.questionnaires.schemas import LikertValue
 
 
 @dataclass(frozen=True)

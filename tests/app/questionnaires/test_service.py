@@ -21,10 +21,10 @@ from sqlalchemy.exc import IntegrityError, StatementError
 from sqlalchemy.orm import Session
 
 from app.core.db import make_engine, make_session_factory
+from app.core.errors import FormErrors
 from app.models.base import NAMING_CONVENTION, Base
 from app.models.questionnaire import LikertAnswer, TlxResponse
 from app.questionnaires import service, tlx
-from app.questionnaires.schemas import FormErrors
 from app.questionnaires.tlx import SCALE_KEYS
 from tests.conftest import TEST_DATABASE_URL_ENV, temporary_postgres_database
 

@@ -11,8 +11,8 @@ import pytest
 from jinja2 import ChoiceLoader, DictLoader, Environment, FileSystemLoader, StrictUndefined
 
 from app.core.db import PROJECT_ROOT
+from app.core.errors import FormErrors
 from app.questionnaires import likert, service, tlx
-from app.questionnaires.schemas import FormErrors
 from app.questionnaires.tlx import SCALE_KEYS, TICKS
 
 STAND_IN_BASE = """<!DOCTYPE html><html><head><title>{% block title %}{% endblock %}</title>

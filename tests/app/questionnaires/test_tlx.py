@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from app.core.errors import FormErrors
 from app.models.questionnaire import TLX_SCALE_KEYS
 from app.questionnaires import tlx
-from app.questionnaires.schemas import FormErrors
 from app.questionnaires.tlx import SCALE_KEYS, SCALES, TICKS
 
 ratings_strategy = st.fixed_dictionaries({key: st.sampled_from(TICKS) for key in SCALE_KEYS})
