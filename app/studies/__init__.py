@@ -1,0 +1,1 @@
+"""Study files: their schema, the built-in studies and the tutorials."""
