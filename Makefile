@@ -5,18 +5,20 @@ STAMP := $(VENV)/.installed
 
 TEST_POSTGRES ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
 
-.PHONY: run test sandbox bench baselines warm clean
+.PHONY: run test sandbox browser bench baselines warm clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml package.json
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	npm ci --no-audit --no-fund --loglevel=error  # the code editor the platform serves itself
 	$(VENV)/bin/sasslab warm
 	touch $(STAMP)
 
+# The platform on its embedded default (SQLite, the embedded broker, a worker) with the demo study.
 run: $(STAMP) sandbox
 	$(VENV)/bin/sasslab warm
-	$(VENV)/bin/sasslab train soccer QS --agent study_assets/reference/soccer/qs_shift_mirror.py
+	$(VENV)/bin/sasslab serve
 
 # Participant code runs in bubblewrap; as root on Debian or Ubuntu it is installed here.
 sandbox:
@@ -25,9 +27,16 @@ sandbox:
 	    apt-get update -qq && apt-get install -y -qq bubblewrap util-linux >/dev/null; \
 	  else echo "bubblewrap is missing: apt-get install bubblewrap (participant code needs it)" >&2; fi; }
 
+# The browser tests drive Debian's Chromium (never a downloaded browser).
+browser:
+	@command -v chromium >/dev/null || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq && apt-get install -y -qq chromium chromium-driver >/dev/null; \
+	  else echo "chromium is missing: apt-get install chromium (the browser tests need it)" >&2; fi; }
+
 # The whole suite on SQLite, then the database tests again on PostgreSQL (TEST_POSTGRES);
 # SASSLAB_REQUIRE_POSTGRES=1 makes a missing server an error rather than a skip.
-test: $(STAMP) sandbox
+test: $(STAMP) sandbox browser
 	$(VENV)/bin/ruff check app worker benchmarks tests migrations
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports

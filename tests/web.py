@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI
@@ -10,7 +13,8 @@ from fastapi.testclient import TestClient
 from httpx import Response
 from sqlalchemy.orm import Session, sessionmaker
 
-from app.core.config import Settings
+from app.core.config import Settings, get_settings
+from app.jobs import sender
 from app.main import create_app
 from app.models import StudyVersion
 from app.participation.service import Enrolment, enrol
@@ -43,6 +47,20 @@ def enrol_committed(db: Session, version: StudyVersion, count: int = 1) -> list[
     enrolled = enrol(db, version, count)
     db.commit()
     return enrolled
+
+
+@contextmanager
+def private_broker(folder: Path, monkeypatch: Any) -> Iterator[None]:
+    """Jobs sent during the test go to an embedded broker in ``folder``."""
+    monkeypatch.setenv("SASSLAB_DATA_DIR", str(folder / "broker-data"))
+    monkeypatch.delenv("REDIS_URL", raising=False)
+    get_settings.cache_clear()
+    sender.cache_clear()
+    try:
+        yield
+    finally:
+        get_settings.cache_clear()
+        sender.cache_clear()
 
 
 class Bot:

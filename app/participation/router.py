@@ -192,7 +192,8 @@ def show_tutorial(context: PageContext, form: Form | None, errors: Errors) -> Re
     session = context.session
     domain = get_domain(session.domain)
     return context.render("participation/tutorial.html", {
-        "tutorial_html": markdown.render(tutorial_text(session.domain, session.condition)),
+        "tutorial_html": markdown.render(tutorial_text(session.domain, session.condition,
+                                                       context.group.tile_coding)),
         "pictures": tutorial_pictures(session.domain), "domain_title": domain.name.title(),
         "condition": session.condition, "condition_title": editor.CONDITION_TITLES[session.condition],
         "time_limit_minutes": None if session.time_limit_seconds is None else session.time_limit_seconds // 60})

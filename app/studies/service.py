@@ -32,15 +32,18 @@ def load_study(db: Session, text: str, source: str = "study file") -> StudyVersi
         db.add(study)
         db.flush()
     digest = definition_sha256(study_file)
-    existing = db.scalar(select(StudyVersion).where(StudyVersion.study_id == study.id,
-                                                    StudyVersion.sha256 == digest))
+    existing = db.scalar(
+        select(StudyVersion).where(StudyVersion.study_id == study.id, StudyVersion.sha256 == digest)
+    )
     if existing is not None:
         return existing
-    number = (db.scalar(select(func.max(StudyVersion.number))
-                        .where(StudyVersion.study_id == study.id)) or 0) + 1
+    number = (
+        db.scalar(select(func.max(StudyVersion.number)).where(StudyVersion.study_id == study.id)) or 0
+    ) + 1
     study.title = study_file.title
-    version = StudyVersion(study_id=study.id, number=number, definition=study_file.as_dict(),
-                           source=text, sha256=digest)
+    version = StudyVersion(
+        study_id=study.id, number=number, definition=study_file.as_dict(), source=text, sha256=digest
+    )
     db.add(version)
     db.flush()
     return version
@@ -54,8 +57,13 @@ def load_study_path(db: Session, path: str | Path) -> StudyVersion:
 
 def latest_version(db: Session, slug: str) -> StudyVersion | None:
     """The newest version of the study ``slug``."""
-    return db.scalar(select(StudyVersion).join(Study).where(Study.slug == slug)
-                     .order_by(StudyVersion.number.desc()).limit(1))
+    return db.scalar(
+        select(StudyVersion)
+        .join(Study)
+        .where(Study.slug == slug)
+        .order_by(StudyVersion.number.desc())
+        .limit(1)
+    )
 
 
 def study_of(version: StudyVersion) -> StudyFile:

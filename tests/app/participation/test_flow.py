@@ -1,8 +1,9 @@
-"""The participant's pages through HTTP: the server decides the page, answers are validated, nothing is lost."""
+"""The participant's pages over HTTP: the server decides the page, answers are checked, nothing is lost."""
 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterator
 from datetime import timedelta
 from pathlib import Path
 
@@ -30,15 +31,17 @@ from app.models import (
 )
 from app.participation import flow
 from app.participation.service import withdraw
-from tests.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 pytestmark = pytest.mark.db
 
 
 @pytest.fixture
-def app(engine: Engine, db: Session, tmp_path: Path) -> FastAPI:
-    """The web app on the test database (emptied after each test by the db fixture)."""
-    return make_app(web_settings(str(tmp_path), RUNS_PER_MINUTE="3"), make_session_factory(engine))
+def app(engine: Engine, db: Session, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[FastAPI]:
+    """The web app on the test database (emptied after each test by the db fixture); queued runs
+    go to an embedded broker in the test's folder, where no worker takes them."""
+    with private_broker(tmp_path, monkeypatch):
+        yield make_app(web_settings(str(tmp_path), RUNS_PER_MINUTE="3"), make_session_factory(engine))
 
 
 def link(token: str) -> str:
@@ -115,7 +118,8 @@ def test_forms_and_api_calls_need_the_csrf_token(app: FastAPI, db: Session) -> N
     bot.through_intake(link(enrolled.token))
     bot.submit("/s/tutorial")
     for csrf in ("", "forged"):
-        assert bot.api("POST", "/api/editor/save", {"source": "x = 1", "seq": 5}, csrf=csrf).status_code == 403
+        refused = bot.api("POST", "/api/editor/save", {"source": "x = 1", "seq": 5}, csrf=csrf)
+        assert refused.status_code == 403
     assert db.scalar(select(CodeSnapshot.id)) is None
 
 
@@ -178,7 +182,8 @@ def test_runs_are_rate_limited_and_a_new_run_cancels_the_last(app: FastAPI, db: 
     bot.through_intake(link(enrolled.token))
     bot.submit("/s/tutorial")
     source = bot.editor_data()["source"]
-    ids = [bot.api("POST", "/api/editor/run", {"source": source, "seq": n}).json()["run_id"] for n in (1, 2, 3)]
+    ids = [bot.api("POST", "/api/editor/run", {"source": source, "seq": n}).json()["run_id"]
+           for n in (1, 2, 3)]
     assert all(isinstance(run_id, int) for run_id in ids)
     limited = bot.api("POST", "/api/editor/run", {"source": source, "seq": 4})
     assert limited.status_code == 429 and limited.json()["retry_after"] >= 1
