@@ -41,6 +41,7 @@ def create_app(settings: Settings | None = None, sessions: sessionmaker[Session]
     app = FastAPI(title="sasslab", lifespan=lifespan if scheduler else None, docs_url=None, redoc_url=None)
     app.state.settings = settings
     app.state.sessions = sessions
+    app.state.limiters = {}
     app.add_middleware(SessionMiddleware, secret_key=secret_key(settings), session_cookie="sasslab",
                        max_age=COOKIE_DAYS * 86400, same_site="lax", https_only=settings.secure_cookies)
     mount_static(app)

@@ -131,3 +131,9 @@ class RateLimiter:
                 return events[0] + self.window - now
             events.append(now)
             return None
+
+
+def limiter(request: Request, name: str, limit: int) -> RateLimiter:
+    """The app's limiter ``name`` (one per app, so tests and apps never share counts)."""
+    limiters: dict[tuple[str, int], RateLimiter] = request.app.state.limiters
+    return limiters.setdefault((name, limit), RateLimiter(limit))

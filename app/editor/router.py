@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.core.config import Settings
 from app.core.db import utcnow
 from app.core.errors import Conflict
-from app.core.security import RateLimiter, verify_csrf
+from app.core.security import limiter, verify_csrf
 from app.deps import CurrentParticipant, DbDep, SettingsDep
 from app.editor import service
 from app.editor.schemas import CodeIn, SourceIn
@@ -30,7 +30,6 @@ POLL_SECONDS = 0.25
 """How often a live curve looks for new points (the worker stores each as it arrives)."""
 KEEPALIVE_SECONDS = 15.0
 BATCHES_PER_POLL = 500
-save_limits: dict[int, RateLimiter] = {}
 M = TypeVar("M", bound=BaseModel)
 
 
@@ -68,17 +67,12 @@ def size_checked(source: str, settings: Settings) -> str:
     return source
 
 
-def save_limiter(settings: Settings) -> RateLimiter:
-    """The per-participant autosave limiter."""
-    return save_limits.setdefault(settings.saves_per_minute, RateLimiter(settings.saves_per_minute))
-
-
 @router.post("/editor/save")
 async def save(request: Request, participant: CurrentParticipant, db: DbDep,
                settings: SettingsDep) -> dict[str, Any]:
     """Autosave: store the code if it changed (an older save arriving late is ignored)."""
     body = await read_json(request, CodeIn, settings)
-    wait = save_limiter(settings).hit(f"participant:{participant.id}")
+    wait = limiter(request, "save", settings.saves_per_minute).hit(f"participant:{participant.id}")
     if wait is not None:
         raise HTTPException(429, f"Saving too often; the next save is in {wait:.0f} s.")
     session = editing_session(db, participant)

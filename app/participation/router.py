@@ -11,10 +11,9 @@ from fastapi.responses import RedirectResponse, Response
 from markdown_it import MarkdownIt
 from sqlalchemy.orm import Session
 
-from app.core.config import Settings
 from app.core.db import utcnow
 from app.core.errors import FormErrors
-from app.core.security import RateLimiter, verify_csrf
+from app.core.security import limiter, verify_csrf
 from app.core.templating import render
 from app.deps import CurrentParticipant, DbDep, SettingsDep
 from app.editor import service as editor
@@ -28,17 +27,11 @@ from app.studies.service import study_of
 
 router = APIRouter(dependencies=[Depends(verify_csrf)])
 markdown = MarkdownIt("commonmark", {"html": False})
-join_limits: dict[int, RateLimiter] = {}
 
 
 def see_other(url: str) -> RedirectResponse:
     """A redirect the browser follows with GET."""
     return RedirectResponse(url, status_code=303)
-
-
-def join_limiter(settings: Settings) -> RateLimiter:
-    """The per-address limiter of code guesses, one per configured rate."""
-    return join_limits.setdefault(settings.joins_per_minute, RateLimiter(settings.joins_per_minute))
 
 
 @router.get("/")
@@ -58,7 +51,7 @@ async def join_by_code(request: Request, db: DbDep, settings: SettingsDep) -> Re
     """Sign in with a typed code (rate-limited per address against guessing)."""
     code = str((await request.form()).get("code") or "")
     address = request.client.host if request.client else "unknown"
-    wait = join_limiter(settings).hit(address)
+    wait = limiter(request, "join", settings.joins_per_minute).hit(address)
     if wait is not None:
         return render(request, "participation/join.html",
                       {"errors": {"code": f"Too many attempts; try again in {wait:.0f} s."}, "code": code},

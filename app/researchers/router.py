@@ -5,13 +5,12 @@ from __future__ import annotations
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import RedirectResponse, Response
 
-from app.core.security import RateLimiter, verify_csrf
+from app.core.security import limiter, verify_csrf
 from app.core.templating import render
 from app.deps import CurrentResearcher, DbDep, SettingsDep
 from app.researchers import service
 
 router = APIRouter(prefix="/researcher", dependencies=[Depends(verify_csrf)])
-login_limits: dict[int, RateLimiter] = {}
 
 
 @router.get("/login")
@@ -25,9 +24,8 @@ async def login(request: Request, db: DbDep, settings: SettingsDep) -> Response:
     """Sign in (rate-limited per address against guessing)."""
     form = await request.form()
     username, password = str(form.get("username") or ""), str(form.get("password") or "")
-    limiter = login_limits.setdefault(settings.joins_per_minute, RateLimiter(settings.joins_per_minute))
     address = request.client.host if request.client else "unknown"
-    wait = limiter.hit(address)
+    wait = limiter(request, "login", settings.joins_per_minute).hit(address)
     researcher = None if wait is not None else service.authenticate(db, username, password)
     if researcher is None:
         error = (f"Too many attempts; try again in {wait:.0f} s." if wait is not None
