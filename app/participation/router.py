@@ -189,7 +189,12 @@ def show_tutorial(context: PageContext, form: Form | None, errors: Errors) -> Re
                                                        context.group.tile_coding)),
         "pictures": tutorial_pictures(session.domain), "domain_title": domain.name.title(),
         "condition": session.condition, "condition_title": editor.CONDITION_TITLES[session.condition],
-        "time_limit_minutes": None if session.time_limit_seconds is None else session.time_limit_seconds // 60})
+        "time_limit_minutes": minutes(session.time_limit_seconds)})
+
+
+def minutes(seconds: int | None) -> int | None:
+    """A time limit in whole minutes (None: no limit)."""
+    return None if seconds is None else seconds // 60
 
 
 def submit_tutorial(context: PageContext, form: Form) -> None:

@@ -233,7 +233,8 @@ def parse_demographics(form: Mapping[str, str],
             answers[name] = None
         elif name == "age":
             if not value.isdigit() or int(value) not in AGE_RANGE:
-                errors[name] = f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), or leave it blank."
+                errors[name] = (f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), "
+                                "or leave it blank.")
             else:
                 answers[name] = int(value)
         elif name in CHOICES and value not in CHOICES[name]:

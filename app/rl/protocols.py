@@ -142,11 +142,14 @@ def iter_run(
     repetitions: int | None = None,
     compiled_hooks: bool = True,
     first: int = 0,
+    trained: list[Trainer] | None = None,
 ) -> Generator[Batch, None, RunResult]:
     """Every repetition, yielding each point as it comes; returns the whole run.
 
     ``first`` skips that many repetitions: repetition k of a seed is the same whether it
     runs alone (``first=k, repetitions=1``, as evaluations fan out) or among all of them.
+    ``trained``, when given, holds the last finished repetition's agent (one at a time: a
+    Pursuit agent's tables are large).
     """
     count = repetitions or procedure.repetitions
     result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
@@ -161,6 +164,8 @@ def iter_run(
             curve.append(batch.score)
             yield batch
         result.curves.append(curve)
+        if trained is not None:
+            trained[:] = trainers
         result.env_steps += trainers[0].env_steps
         result.q_updates += trainers[0].q_updates
     result.hook_calls = hooks.calls if hooks else 0

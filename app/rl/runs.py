@@ -3,7 +3,9 @@
 ``RunRequest.from_dict`` checks a JSON-like request and says exactly what is wrong;
 ``stream`` yields one ``{"type": "batch", ...}`` per point as it is measured, then one
 ``{"type": "result", ...}`` with the whole run, or with ``error`` set when the
-participant's code failed (never a platform traceback).
+participant's code failed (never a platform traceback). A request with ``replay`` set
+also gets, in a successful result, ``"replay"``: one greedy game of the trained agent
+(``app.rl.replay``; frames as ``app.rl.render`` describes them).
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from typing import Any
 
 from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec
 from app.rl.domains.registry import DomainSpec, get_domain
+from app.rl.engine import Trainer
 from app.rl.hooks import HookError, Hooks, load_hooks
-from app.rl.protocols import Batch, get_procedure, iter_run
+from app.rl.protocols import Batch, RunResult, get_procedure, iter_run
+from app.rl.replay import play_replay, replay_rng
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,8 @@ class RunRequest:
     compiled_hooks: bool = True
     first_repetition: int = 0
     """Start at this repetition of the seed (one repetition of an evaluation runs alone)."""
+    replay: bool = False
+    """After training, record one greedy game of the last repetition's agent."""
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunRequest:
@@ -66,6 +72,8 @@ class RunRequest:
             raise ValueError("repetitions must be a positive integer")
         if not isinstance(self.first_repetition, int) or self.first_repetition < 0:
             raise ValueError("first_repetition must be a non-negative integer")
+        if not isinstance(self.replay, bool):
+            raise ValueError("replay must be true or false")
         if self.lam is not None and not (isinstance(self.lam, int | float) and 0 <= self.lam < 1):
             raise ValueError("lam must be a number in [0, 1)")
         option_names = {f.name for f in fields(domain.options_type)}
@@ -118,20 +126,31 @@ def error_result(request: RunRequest, domain: DomainSpec, error: HookError) -> d
 def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str, Any]]:
     """Batch records as they are measured, then the result record."""
     domain = get_domain(request.domain)
+    trained: list[Trainer] = []
     try:
         hooks = load(request, domain, filename)
         runner = iter_run(domain, agent_spec(request, domain), hooks,
                           get_procedure(domain, request.protocol), request.seed,
-                          request.repetitions, request.compiled_hooks, request.first_repetition)
+                          request.repetitions, request.compiled_hooks, request.first_repetition,
+                          trained if request.replay else None)
         while True:
             try:
                 batch = next(runner)
             except StopIteration as done:
-                yield {"type": "result", **done.value.as_dict()}
+                record = {"type": "result", **done.value.as_dict()}
+                if request.replay and trained:
+                    record["replay"] = replay_of(request, done.value, trained[-1])
+                yield record
                 return
             yield batch_record(batch)
     except HookError as error:
         yield error_result(request, domain, error)
+
+
+def replay_of(request: RunRequest, result: RunResult, trainer: Trainer) -> dict[str, Any]:
+    """One greedy game of the last repetition's agent, from a generator of the run's seed."""
+    repetition = request.first_repetition + len(result.curves) - 1
+    return play_replay(trainer, replay_rng(request.seed, repetition)).as_dict()
 
 
 def batch_record(batch: Batch) -> dict[str, Any]:

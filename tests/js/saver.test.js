@@ -63,6 +63,7 @@ function fakeServer(clock, script = []) {
       200: { seq: body.seq, saved_at: "2026-12-14T02:00:00Z", sha256: "x" },
       409: { detail: "submitted", redirect: "/s/tlx" },
       413: { detail: "Your code is over 64 KB." },
+      429: { detail: "Saving too often.", retry_after: 3 },
       500: { detail: "oops" },
     };
     return { status, json: async () => answers[status] };
@@ -177,4 +178,39 @@ test("a local copy is restored only when the server does not have it", () => {
   assert.equal(recoverLocalCopy(storage, "k", "server", 9).source, "mine");
   assert.equal(recoverLocalCopy(storage, "k", "server", 10), null);
   assert.equal(storage.getItem("k"), null);
+});
+
+test("429 waits the time the server asks, then saves", async () => {
+  const { clock, server, saver, type } = setup([429]);
+  type("w");
+  await clock.advance(800);
+  assert.equal(saver.state().state, "pending");
+  await clock.advance(2999);
+  assert.equal(server.saves.length, 1);
+  await clock.advance(1);
+  assert.equal(server.saves.length, 2);
+  assert.equal(saver.state().state, "saved");
+});
+
+test("a save the server ignored (a later seq exists) is sent again above that seq", async () => {
+  const clock = fakeClock();
+  const saves = [];
+  let stored = 20;
+  const fetch = async (url, init) => {
+    const body = JSON.parse(init.body);
+    saves.push(body.seq);
+    stored = Math.max(stored, body.seq);
+    return { status: 200, json: async () => ({ seq: stored, saved_at: "2026-12-14T02:00:00Z" }) };
+  };
+  const doc = { text: "a" };
+  const saver = createSaver({
+    url: "/s", csrfToken: "t", storageKey: "k", initialSeq: 3, savedSource: "a",
+    getSource: () => doc.text, fetch, now: clock.now, setTimeout: clock.setTimeout,
+    clearTimeout: clock.clearTimeout, storage: memoryStorage(),
+  });
+  doc.text = "ab";
+  saver.changed();
+  await clock.advance(3000);
+  assert.deepEqual(saves, [4, 21]);
+  assert.equal(saver.state().state, "saved");
 });

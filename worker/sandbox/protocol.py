@@ -23,7 +23,9 @@ import secrets
 from dataclasses import dataclass, field
 from typing import Any
 
-MAX_LINE_BYTES = 64 * 1024
+MAX_LINE_BYTES = 256 * 1024
+"""Longest record line: a Pursuit test's result (1,000 points, about 57 KB) with a replay of
+its longest kept game (600 frames, about 75 KB) fits with room to spare."""
 FINAL_TYPES = ("result", "limit", "fault")
 
 

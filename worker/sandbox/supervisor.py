@@ -23,7 +23,7 @@ from app.rl.domains.registry import get_domain
 from app.rl.limits import Limits
 from app.rl.protocols import get_procedure
 from worker.sandbox.jail import Jail
-from worker.sandbox.protocol import ProtocolViolation, StreamCheck, decode, new_key
+from worker.sandbox.protocol import MAX_LINE_BYTES, ProtocolViolation, StreamCheck, decode, new_key
 
 GRACE_SECONDS = 2.0
 """How long after its wall limit the child has to report it before it is killed."""
@@ -206,7 +206,7 @@ class Supervision:
                 return
             if record["type"] == "batch":
                 batches.append(record)
-        if len(self.pending) > 64 * 1024:
+        if len(self.pending) > MAX_LINE_BYTES:
             self._violation("a result line without an end")
 
     def _violation(self, detail: str) -> None:

@@ -114,7 +114,9 @@
   }
 
   function setRunStatus(text) {
-    $("run-status").textContent = text || "";
+    const el = $("run-status");
+    el.textContent = text || "";
+    el.title = text || ""; // the whole line when it is cut short
   }
 
   /* ---------- The code editor ---------- */
@@ -158,6 +160,8 @@
       indentWithTabs: false,
       smartIndent: true,
       matchBrackets: true,
+      // The template's documentation has long lines; wrapped, it reads without scrolling.
+      lineWrapping: true,
       gutters: ["cm-error-gutter", "CodeMirror-linenumbers"],
       extraKeys: {
         Tab: insertSoftTab,
@@ -215,10 +219,10 @@
     return link;
   }
 
+  /** The server's message is written for the participant; its kind is a code for programs. */
   function errorText(error) {
-    const kind = error.kind ? error.kind + ": " : "";
     const where = error.line ? " (line " + error.line + ")" : "";
-    return kind + (error.message || "the code could not run") + where;
+    return (error.message || "The code could not run.") + where;
   }
 
   /** Show an error in the participant's code: message under the editor, marker at its line. */
@@ -525,7 +529,7 @@
     });
     source.addEventListener("end", function (event) {
       source.close();
-      const end = parseEvent(event) || { status: "failed", error: { message: "the run ended without a result" } };
+      const end = parseEvent(event) || { status: "failed", error: { message: "The run ended without a result." } };
       finishRun(run, end);
     });
     source.onerror = function () {
@@ -562,10 +566,11 @@
       setRunStatus(label + " cancelled.");
       log(label + " cancelled.");
     } else {
-      const error = end.error || { message: "the run failed" };
-      setRunStatus(label + " failed.");
+      const error = end.error || { message: "The run ended without a result." };
+      setRunStatus(label + " failed: " + errorText(error));
       log(label + " failed: " + errorText(error), "error", error);
-      if (error.line || error.message) showCodeError(error);
+      // Under the editor only what points into the code; a platform failure stays in the log.
+      if (error.line) showCodeError(error);
     }
     page.lastFinished = { id: run.id, number: run.number, replay: Boolean(end.replay) };
     setButtons();
@@ -674,7 +679,7 @@
     // A run still going on is drawn live from its events, not from this (partial) list.
     const earlier = (data.runs || [])
       .map(function (run, i) {
-        return { id: run.id, number: i + 1, games: run.games, score: run.score, status: run.status, replay: run.replay, error: run.error };
+        return Object.assign({}, run, { number: i + 1 });
       });
     const finished = earlier.filter(function (run) {
       return run.id !== data.active_run;
@@ -705,8 +710,12 @@
       if (run.id === data.active_run) return;
       const label = "Run #" + run.number + " (earlier): " + run.status;
       if (run.error) log(label + " — " + errorText(run.error), "error", run.error);
+      else if (typeof run.average === "number") log(label + ", average " + formatScore(run.average) + ", asymptotic " + formatScore(run.asymptotic) + ".");
       else log(label + ".");
     });
+    if (!runs.earlier.length && data.active_run == null) {
+      setRunStatus("Run test to draw your agent's curve beside the baseline.");
+    }
     const last = runs.finished[runs.finished.length - 1];
     if (last) {
       // The replay flag where the server gives it; otherwise a succeeded run has a game.

@@ -58,6 +58,7 @@
       plot_bgcolor: "#ffffff",
       xaxis: { title: { text: "games" }, zeroline: false, gridcolor: "#e6e9ee", rangemode: "tozero" },
       yaxis: { title: { text: options.scoreLabel }, zeroline: false, gridcolor: "#e6e9ee", type: "linear" },
+      showlegend: true, // even the baseline alone is named
       legend: { orientation: "h", x: 0, xanchor: "left", y: 1.02, yanchor: "bottom" },
       hovermode: "closest",
       annotations: [],

@@ -216,17 +216,26 @@
       }
       if (answer.status === 0 || answer.status >= 500) {
         failures += 1;
-        const delay = BACKOFF_MS[Math.min(failures, BACKOFF_MS.length) - 1];
-        setState("offline");
-        retryTimer = setTimer(function () {
-          retryTimer = null;
-          saveNow();
-        }, delay);
+        retryIn(BACKOFF_MS[Math.min(failures, BACKOFF_MS.length) - 1], "offline");
+        return;
+      }
+      if (answer.status === 429) {
+        // Saving too often: the text is fine, only the moment is wrong; try again later.
+        const wait = Number(body.retry_after) > 0 ? Number(body.retry_after) * 1000 : BACKOFF_MS[1];
+        retryIn(Math.min(wait, BACKOFF_MS[BACKOFF_MS.length - 1]), "pending");
         return;
       }
       // 413 (too large), 403 (a stale page) and the like: retrying the same text is useless.
       blocked = true;
       setState("error", detailOf(answer));
+    }
+
+    function retryIn(delay, stateName) {
+      setState(stateName);
+      retryTimer = setTimer(function () {
+        retryTimer = null;
+        saveNow();
+      }, delay);
     }
 
     function afterSave() {
