@@ -1,0 +1,65 @@
+"""A result record with a replay of the longest kept game passes the result channel."""
+
+from __future__ import annotations
+
+import os
+import selectors
+import threading
+
+from app.rl.limits import limits_for
+from app.rl.render import frame_of
+from app.rl.replay import MAX_FRAMES
+from worker.sandbox.protocol import MAX_LINE_BYTES, StreamCheck, decode, encode
+from worker.sandbox.supervisor import Child, Supervision
+
+KEY = "k" * 32
+
+
+def pursuit_test_result() -> dict[str, object]:
+    """A Pursuit test's result (1,000 points) with a replay of MAX_FRAMES frames."""
+    scores = [1234.56 + i / 100 for i in range(1000)]
+    frames = [frame_of("pursuit", ((19, 19), (18, 19), (0, 0)), t=t, actions=[3, 4], prey_action=2)
+              for t in range(MAX_FRAMES)]
+    return {"type": "result", "curves": [scores],
+            "batches": [{"games": 100 * (i + 1), "score": s, "stderr": 0.0} for i, s in enumerate(scores)],
+            "average": 1.0, "asymptotic": 1.0, "error": None,
+            "replay": {"domain": "pursuit-v1", "frames": frames, "outcome": "the prey got away: no capture "
+                       "in 5,000 steps", "truncated": True, "moves": 5000}}
+
+
+def test_the_longest_result_with_a_replay_fits_a_line_and_the_runs_result_budget() -> None:
+    record = pursuit_test_result()
+    line = encode(record, KEY)
+    assert len(line) < MAX_LINE_BYTES
+    assert decode(line.rstrip(b"\n"), KEY) == record
+    batch_lines = 1000 * 160  # one line per batch, each well under 160 bytes
+    assert len(line) + batch_lines < limits_for("pursuit-v1", "test").result_kb << 10
+
+
+def test_a_replay_is_one_more_key_the_stream_check_lets_through() -> None:
+    check = StreamCheck(repetitions=1, points=1, batch_games=50)
+    check.accept({"type": "batch", "repetition": 0, "games": 50, "score": 0.5, "t": 1.0})
+    check.accept({"type": "result", "curves": [[0.5]], "replay": {"domain": "soccer-v1", "frames": []}})
+    check.check_complete()
+
+
+def test_the_supervisor_reads_such_a_line_in_pieces_as_one_record() -> None:
+    request = {"domain": "pursuit", "condition": "Q", "repetitions": 1}
+    supervision = Supervision(Child.__new__(Child), request, limits_for("pursuit-v1", "test"),
+                              lambda batches: None, None)
+    record = pursuit_test_result()
+    line = encode(record, supervision.key)
+    read_end, write_end = os.pipe()
+    writer = threading.Thread(target=lambda: (os.write(write_end, line), os.close(write_end)))
+    writer.start()  # a pipe holds 64 KB: the line comes in several reads
+    selector = selectors.DefaultSelector()
+    selector.register(read_end, selectors.EVENT_READ)
+    try:
+        while selector.get_map():
+            supervision._read(selector, read_end, "result")
+    finally:
+        writer.join()
+        selector.close()
+        os.close(read_end)
+    assert supervision.stopped is None
+    assert supervision.stream.final == record
