@@ -31,6 +31,9 @@ def pytest_configure(config: pytest.Config) -> None:
         "markers", "sandbox: runs participant code in the real bubblewrap jail (skipped without bwrap)"
     )
     config.addinivalue_line(
+        "markers", "browser: drives Debian's headless Chromium with Playwright (skipped without it)"
+    )
+    config.addinivalue_line(
         "markers", "integration: starts real worker processes, brokers (embedded and Redis) and databases"
     )
 

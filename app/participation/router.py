@@ -216,7 +216,8 @@ def editor_data(db: Session, session: StudySession, study: StudyFile, context: P
     runs = editor.session_runs(db, session.id)
     finished = [editor.run_summary(db, run) for run in runs if run.status not in editor.ACTIVE]
     return {
-        "session": {"number": session.number, "of": study.session_count(), "domain": domain.id,
+        "session": {"id": session.id, "number": session.number, "of": study.session_count(),
+                    "domain": domain.id,
                     "domain_title": domain.name.title(), "condition": session.condition,
                     "condition_title": editor.CONDITION_TITLES[session.condition]},
         "source": editor.current_source(db, session, context.group),

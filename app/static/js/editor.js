@@ -557,6 +557,7 @@
 
   function finishRun(run, end) {
     run.ended = true;
+    if (page.plot) page.plot.flush();
     const label = "Run #" + run.number;
     if (end.status === "succeeded") {
       const text = label + " finished: average " + formatScore(end.average) + ", asymptotic " + formatScore(end.asymptotic) + ".";

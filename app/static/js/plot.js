@@ -14,6 +14,7 @@
   const CURRENT_WIDTH = 3;
   const EARLIER_WIDTH = 1.5;
   const EARLIER_OPACITY = 0.45;
+  const FLUSH_MS = 150; // new points are drawn together, at most this often
 
   function runColour(number) {
     return RUN_COLOURS[(number - 1) % RUN_COLOURS.length];
@@ -95,6 +96,8 @@
     const traces = [];
     const traceOf = new Map(); // "runId:repetition" -> trace index
     const seen = new Set(); // "runId:repetition:index": a reconnect may send a batch twice
+    const pending = new Map(); // trace index -> {x: [], y: []} not drawn yet
+    let flushTimer = null;
     let currentRun = null;
 
     if (options.baseline && options.baseline.games && options.baseline.games.length) {
@@ -114,6 +117,7 @@
     /** Fade the previous current run: only one line is bold at a time. */
     function fadeCurrent() {
       if (!currentRun) return;
+      flush();
       const indices = [];
       traceOf.forEach(function (index, key) {
         if (key.split(":")[0] === String(currentRun.id)) indices.push(index);
@@ -124,7 +128,28 @@
       currentRun = null;
     }
 
+    /* A Pursuit run sends 1,000 points in a few seconds, up to hundreds in one burst:
+       redrawing the chart per point froze the page for a minute. Points are queued and
+       drawn together, at most every FLUSH_MS. */
+    function queuePoint(index, x, y) {
+      if (!pending.has(index)) pending.set(index, { x: [], y: [] });
+      pending.get(index).x.push(x);
+      pending.get(index).y.push(y);
+      if (flushTimer === null) flushTimer = root.setTimeout(flush, FLUSH_MS);
+    }
+
+    function flush() {
+      if (flushTimer !== null) root.clearTimeout(flushTimer);
+      flushTimer = null;
+      if (!pending.size) return;
+      const indices = Array.from(pending.keys());
+      const update = { x: indices.map((i) => pending.get(i).x), y: indices.map((i) => pending.get(i).y) };
+      pending.clear();
+      Plotly.extendTraces(element, update, indices);
+    }
+
     function addTrace(run, repetition, games, score) {
+      flush();
       const index = element.data.length;
       Plotly.addTraces(element, runTrace(run.number, repetition, games, score, true, options.scoreLabel));
       traceOf.set(run.id + ":" + repetition, index);
@@ -152,8 +177,11 @@
           addTrace(currentRun, repetition, [batch.games], [batch.score]);
           return;
         }
-        Plotly.extendTraces(element, { x: [[batch.games]], y: [[batch.score]] }, [traceOf.get(key)]);
+        queuePoint(traceOf.get(key), batch.games, batch.score);
       },
+
+      /** Draw every point received so far at once (at a run's end). */
+      flush: flush,
 
       /** Switch the y axis between linear and log (long tails of lower-is-better scores). */
       setLogScale: function (on) {
@@ -163,6 +191,7 @@
 
       /** Points of run id's first repetition, for tests and the log. */
       pointsOf: function (runId) {
+        flush();
         const index = traceOf.get(runId + ":0");
         return index === undefined ? 0 : element.data[index].x.length;
       },
