@@ -55,7 +55,8 @@ class Server:
 
 
 @pytest.fixture
-def platform(tmp_path: Path, database_url: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Cluster, Server]]:
+def platform(tmp_path: Path, database_url: str,
+             monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Cluster, Server]]:
     """A worker, and the web app on the same database."""
     if not Path(CHROMIUM).exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
