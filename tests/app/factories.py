@@ -53,3 +53,36 @@ def make_batch(repetition: int = 0, index: int = 0, emitted_at: datetime | None 
         score=50.0 - index,
         emitted_at=emitted_at or utcnow(),
     )
+
+
+def make_session(db: Any) -> int:
+    """A stored participant session (with its study, version and participant); its id."""
+    import uuid
+
+    from app.models import Participant, Study, StudySession, StudyVersion
+
+    name = uuid.uuid4().hex[:12]
+    study = Study(slug=f"study-{name}", title="A study")
+    db.add(study)
+    db.flush()
+    version = StudyVersion(study_id=study.id, number=1, definition={}, source="", sha256=name)
+    db.add(version)
+    db.flush()
+    participant = Participant(study_version_id=version.id, code=name[:9], token_sha256=name * 5 + "abcd",
+                              enrolment=1, group_key="g", condition_order=["QR"], order_index=0)
+    db.add(participant)
+    db.flush()
+    session = StudySession(participant_id=participant.id, number=1, domain="pursuit-v1", condition="QR")
+    db.add(session)
+    db.flush()
+    return session.id
+
+
+def make_submission(db: Any) -> int:
+    """A stored submission of a new session; its id."""
+    from app.models import Submission
+
+    submission = Submission(session_id=make_session(db), source="", sha256="0" * 64)
+    db.add(submission)
+    db.flush()
+    return submission.id

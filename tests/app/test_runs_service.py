@@ -26,6 +26,7 @@ from app.rl.runs import RunRequest
 from app.rl.version import engine_version
 from app.runs import service
 from app.runs.service import Claim, Ending
+from tests.app.factories import make_session, make_submission
 
 pytestmark = pytest.mark.db
 
@@ -104,12 +105,31 @@ def fake_result(curve: list[float], **overrides: Any) -> dict[str, Any]:
     return result | overrides
 
 
+
+class SessionIds(dict[int, int]):
+    """Participant sessions made on first mention: sessions[1] is always the same one."""
+
+    def __init__(self, db: Session) -> None:
+        super().__init__()
+        self.db = db
+
+    def __missing__(self, key: int) -> int:
+        self[key] = make_session(self.db)
+        return self[key]
+
+
+@pytest.fixture
+def sessions(db: Session) -> SessionIds:
+    """Stored sessions for runs to belong to."""
+    return SessionIds(db)
+
+
 # create_test_run
 
 
-def test_a_test_run_stores_everything_needed_to_run_it_again(db: Session) -> None:
+def test_a_test_run_stores_everything_needed_to_run_it_again(db: Session, sessions: SessionIds) -> None:
     request = RunRequest("soccer-v1", "qr", source=SOURCE, seed=11)
-    run = stored(db, new_test_run(db, session_id=5, request=request).id)
+    run = stored(db, new_test_run(db, session_id=sessions[5], request=request).id)
     assert (run.kind, run.status, run.attempt, run.cancel_requested) == (RunKind.TEST, RunStatus.QUEUED, 0,
                                                                           False)
     assert run.request == request.as_dict()
@@ -118,7 +138,7 @@ def test_a_test_run_stores_everything_needed_to_run_it_again(db: Session) -> Non
     assert run.source_sha256 == hashlib.sha256(SOURCE.encode()).hexdigest()
     assert run.engine_version == engine_version()
     assert run.limits == LIMITS
-    assert run.session_id == 5
+    assert run.session_id == sessions[5]
 
 
 def test_the_baseline_agent_has_no_source_or_hash(db: Session) -> None:
@@ -143,37 +163,39 @@ def test_no_job_is_sent_after_a_rollback(db: Session, sent: list[Job]) -> None:
     assert db.scalar(select(func.count()).select_from(Run)) == 0
 
 
-def test_an_invalid_request_is_refused_and_cancels_nothing(db: Session, sent: list[Job]) -> None:
-    first = new_test_run(db, session_id=1)
+def test_an_invalid_request_is_refused_and_cancels_nothing(db: Session, sessions: SessionIds,
+                                                           sent: list[Job]) -> None:
+    first = new_test_run(db, session_id=sessions[1])
     with pytest.raises(ValueError, match="needs the participant's source"):
-        service.create_test_run(db, RunRequest("soccer-v1", "QR"), LIMITS, session_id=1)
+        service.create_test_run(db, RunRequest("soccer-v1", "QR"), LIMITS, session_id=sessions[1])
     db.commit()
     assert stored(db, first.id).status == RunStatus.QUEUED
     assert len(sent) == 1
 
 
-def test_a_new_test_run_cancels_the_sessions_queued_run_at_once(db: Session) -> None:
-    first = new_test_run(db, session_id=1)
-    second = new_test_run(db, session_id=1)
+def test_a_new_test_run_cancels_the_sessions_queued_run_at_once(db: Session, sessions: SessionIds) -> None:
+    first = new_test_run(db, session_id=sessions[1])
+    second = new_test_run(db, session_id=sessions[1])
     old = stored(db, first.id)
     assert (old.status, old.cancel_requested, old.error_kind) == (RunStatus.CANCELLED, True, "cancelled")
     assert old.finished_at is not None
     assert stored(db, second.id).status == RunStatus.QUEUED
 
 
-def test_a_new_test_run_asks_the_sessions_running_run_to_stop(db: Session) -> None:
-    first = new_test_run(db, session_id=1)
+def test_a_new_test_run_asks_the_sessions_running_run_to_stop(db: Session, sessions: SessionIds) -> None:
+    first = new_test_run(db, session_id=sessions[1])
     claimed(db, first.id)
-    new_test_run(db, session_id=1)
+    new_test_run(db, session_id=sessions[1])
     old = stored(db, first.id)
     assert (old.status, old.cancel_requested, old.finished_at) == (RunStatus.RUNNING, True, None)
 
 
-def test_a_new_test_run_leaves_other_sessions_runs_alone(db: Session) -> None:
-    queued, running, anonymous = (new_test_run(db, session_id=2), new_test_run(db, session_id=3),
-                                  new_test_run(db))
+def test_a_new_test_run_leaves_other_sessions_runs_alone(db: Session, sessions: SessionIds) -> None:
+    queued = new_test_run(db, session_id=sessions[2])
+    running = new_test_run(db, session_id=sessions[3])
+    anonymous = new_test_run(db)
     claimed(db, running.id)
-    new_test_run(db, session_id=1)
+    new_test_run(db, session_id=sessions[1])
     assert stored(db, queued.id).status == RunStatus.QUEUED
     assert stored(db, anonymous.id).status == RunStatus.QUEUED
     assert not stored(db, running.id).cancel_requested
@@ -455,9 +477,10 @@ def test_running_runs_are_not_resent(db: Session) -> None:
 
 
 def evaluation(db: Session, repetitions: int | None = 3) -> Evaluation:
-    """A committed evaluation of the baseline Soccer agent."""
-    made = service.create_evaluation(db, RunRequest("soccer-v1", "Q", protocol="evaluate", seed=3),
-                                     EVALUATE_LIMITS, repetitions=repetitions, submission_id=9)
+    """A committed evaluation of the baseline Soccer agent, for a submission."""
+    request = RunRequest("soccer-v1", "Q", protocol="evaluate", seed=3)
+    made = service.create_evaluation(db, request, EVALUATE_LIMITS, repetitions=repetitions,
+                                     submission_id=make_submission(db))
     db.commit()
     return made
 
@@ -488,7 +511,8 @@ def stored_evaluation(db: Session, evaluation_id: int) -> Evaluation:
 
 def test_create_evaluation_stores_the_request_and_sends_an_evaluate_job(db: Session, sent: list[Job]) -> None:
     made = stored_evaluation(db, evaluation(db).id)
-    assert (made.status, made.repetitions, made.submission_id) == (EvaluationStatus.RUNNING, 3, 9)
+    assert (made.status, made.repetitions) == (EvaluationStatus.RUNNING, 3)
+    assert made.submission_id is not None
     assert (made.domain, made.condition, made.protocol, made.seed) == ("soccer-v1", "Q", "evaluate", 3)
     assert made.result == {"limits": EVALUATE_LIMITS}
     assert made.engine_version == engine_version()

@@ -21,6 +21,7 @@ from app.models import Evaluation, Run
 from app.rl.limits import limits_for
 from app.rl.runs import RunRequest, stream
 from app.runs import service
+from tests.app.factories import make_session
 from tests.worker.cluster import SASSLAB, Cluster, Redis, children, cluster, wait_until
 
 pytestmark = [
@@ -179,9 +180,11 @@ def test_cancel_kills_the_child_at_once(group: Cluster) -> None:
 
 def test_a_new_test_run_cancels_the_sessions_active_one(group: Cluster) -> None:
     group.start_worker()
-    old = submit(group, RunRequest("pursuit-v1", "Q", seed=10), session_id=7)
+    with group.sessions() as db, db.begin():
+        session_id = make_session(db)
+    old = submit(group, RunRequest("pursuit-v1", "Q", seed=10), session_id=session_id)
     running_with_batches(group, old, 1)
-    new = submit(group, RunRequest("soccer-v1", "Q", seed=10), session_id=7)
+    new = submit(group, RunRequest("soccer-v1", "Q", seed=10), session_id=session_id)
     old_run, new_run = group.wait_finished([old, new], 120)
     assert old_run.status == "cancelled"
     assert_complete(new_run, 20, 50)

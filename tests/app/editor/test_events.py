@@ -66,8 +66,8 @@ def participant_in_editor(app: FastAPI, db: Session) -> tuple[Bot, int]:
     bot = Bot(app)
     bot.through_intake(f"/join/{enrolled.token}")
     bot.submit("/s/tutorial")
-    session_id = db.scalar(select(StudySession.id).where(StudySession.participant_id == enrolled.participant.id,
-                                                         StudySession.number == 1))
+    session_id = db.scalar(select(StudySession.id).where(
+        StudySession.participant_id == enrolled.participant.id, StudySession.number == 1))
     assert session_id is not None
     return bot, session_id
 
