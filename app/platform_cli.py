@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 
 import click
@@ -35,7 +36,7 @@ def serve(host: str, port: int, no_worker: bool, concurrency: int) -> None:
     import uvicorn
 
     from app.main import create_app
-    from app.serve import prepare, start_worker
+    from app.serve import prepare, start_worker, stop_worker
 
     settings = get_settings()
     if settings.base_url == "http://127.0.0.1:8000" and (host, port) != ("127.0.0.1", 8000):
@@ -47,19 +48,19 @@ def serve(host: str, port: int, no_worker: bool, concurrency: int) -> None:
         uvicorn.run(create_app(settings), host=host, port=port, log_level="warning")
     finally:
         if worker is not None:
-            worker.terminate()
-            worker.wait(timeout=30)
+            stop_worker(worker)
 
 
 def print_welcome(welcome: Welcome) -> None:
     """The address, the researcher's login and the demo participants' links."""
-    console.print(f"\n[bold]sasslab is running at {welcome.url}[/bold]")
-    console.print(f"Researchers: {welcome.url}/researcher/login  "
-                  f"user [bold]{welcome.username}[/bold]  password [bold]{welcome.password}[/bold]")
-    console.print("Demo participants (open each in its own browser or private window):")
+    say = functools.partial(console.print, soft_wrap=True)  # links and passwords stay whole
+    say(f"\n[bold]sasslab is running at {welcome.url}[/bold]")
+    say(f"Researchers: {welcome.url}/researcher/login  "
+        f"user [bold]{welcome.username}[/bold]  password [bold]{welcome.password}[/bold]")
+    say("Demo participants (open each in its own browser or private window):")
     for link, code in zip(welcome.participant_links, welcome.participant_codes, strict=True):
-        console.print(f"  {link}   code {code}")
-    console.print("Press Ctrl+C to stop.\n")
+        say(f"  {link}   code {code}")
+    say("Press Ctrl+C to stop.\n")
 
 
 @click.group()

@@ -7,8 +7,12 @@ later start prints the same ones.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import json
+import os
 import secrets
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -27,6 +31,7 @@ from app.studies.service import latest_version, load_study_path
 DEMO_SLUG = "demo"
 RESEARCHER = "researcher"
 DEMO_PARTICIPANTS = 2
+PR_SET_PDEATHSIG = 1
 
 
 @dataclass(frozen=True)
@@ -85,10 +90,29 @@ def demo_participants(db: Session, settings: Settings) -> tuple[list[str], list[
 
 
 def start_worker(concurrency: int) -> subprocess.Popen[bytes]:
-    """A `sasslab worker` process beside the web app (same settings, same environment)."""
+    """A `sasslab worker` process beside the web app (same settings, same environment), in a
+    process group of its own, which dies with this process even if it is killed."""
     command = [sys.executable, "-c", "from app.cli import main; main()", "worker",
                f"--concurrency={concurrency}", "--loglevel=warning"]
-    return subprocess.Popen(command)
+    return subprocess.Popen(command, start_new_session=True, preexec_fn=die_with_parent)
+
+
+def die_with_parent() -> None:
+    """Ask Linux to send SIGTERM to this (child) process when its parent dies."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def stop_worker(worker: subprocess.Popen[bytes], timeout: float = 30) -> None:
+    """Stop the worker and its pool processes: a warm shutdown, then a kill."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(worker.pid, signal.SIGTERM)
+    try:
+        worker.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(worker.pid, signal.SIGKILL)
+        worker.wait()
 
 
 def enrolled_version(db: Session, slug: str) -> StudyVersion:
