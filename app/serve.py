@@ -74,19 +74,18 @@ def researcher_password(db: Session, settings: Settings) -> str:
 
 
 def demo_participants(db: Session, settings: Settings) -> tuple[list[str], list[str]]:
-    """Links and codes of the demo study's two participants, enrolled on first start."""
+    """Links and codes of the demo study's two participants, enrolled on first start (the links
+    follow the address the platform is served at now)."""
     path = settings.data_dir / "demo-participants.json"
-    if path.exists():
-        saved = json.loads(path.read_text())
-        return saved["links"], saved["codes"]
-    version = latest_version(db, DEMO_SLUG)
-    if version is None:
-        raise RuntimeError(f"the demo study is missing from {STUDIES_DIR}")
-    enrolled = enrol(db, version, DEMO_PARTICIPANTS)
-    links = [participant_link(settings, e.token) for e in enrolled]
-    codes = [e.participant.code for e in enrolled]
-    write_private(path, json.dumps({"links": links, "codes": codes}))
-    return links, codes
+    if not path.exists():
+        version = latest_version(db, DEMO_SLUG)
+        if version is None:
+            raise RuntimeError(f"the demo study is missing from {STUDIES_DIR}")
+        enrolled = enrol(db, version, DEMO_PARTICIPANTS)
+        saved = {"tokens": [e.token for e in enrolled], "codes": [e.participant.code for e in enrolled]}
+        write_private(path, json.dumps(saved))
+    saved = json.loads(path.read_text())
+    return [participant_link(settings, token) for token in saved["tokens"]], saved["codes"]
 
 
 def start_worker(concurrency: int) -> subprocess.Popen[bytes]:
