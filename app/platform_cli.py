@@ -12,6 +12,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from app.core.config import get_settings
 from app.core.db import make_engine, make_session_factory, upgrade
+from app.core.errors import Conflict
 from app.models import Role
 from app.serve import Welcome
 from app.studies.schemas import StudyFileError, load_study_file
@@ -149,4 +150,55 @@ def researcher_add(username: str, role: str, password: str) -> None:
     console.print(f"researcher '{username}' ({role}) created")
 
 
-COMMANDS = (serve, study, participants, researcher)
+@click.group("session")
+def session_clock() -> None:
+    """A participant's session clock: pause, resume, extend (each with a reason, audited)."""
+
+
+def change_clock(code: str, change: str, reason: str, minutes: float = 0) -> None:
+    """Apply one clock change to the participant's current session."""
+    from app.editor import service as editor
+    from app.participation.service import by_code, session_of
+
+    with database()() as db, db.begin():
+        participant = by_code(db, code)
+        session = None if participant is None else session_of(db, participant)
+        if session is None:
+            raise click.ClickException(f"no participant with the code {code!r}")
+        try:
+            if change == "extend":
+                editor.extend(db, session, "cli", minutes, reason)
+            else:
+                getattr(editor, change)(db, session, "cli", reason)
+        except (ValueError, Conflict) as error:
+            raise click.ClickException(str(error)) from None
+        left = editor.remaining_seconds(session)
+    console.print(f"{code}: {change} done; {'no limit' if left is None else f'{left / 60:.1f} min left'}")
+
+
+@session_clock.command("pause")
+@click.argument("code")
+@click.option("--reason", required=True)
+def session_pause(code: str, reason: str) -> None:
+    """Stop the clock of the participant's current session."""
+    change_clock(code, "pause", reason)
+
+
+@session_clock.command("resume")
+@click.argument("code")
+@click.option("--reason", required=True)
+def session_resume(code: str, reason: str) -> None:
+    """Restart a paused clock (the deadline moves on by the pause)."""
+    change_clock(code, "resume", reason)
+
+
+@session_clock.command("extend")
+@click.argument("code")
+@click.option("--minutes", required=True, type=float)
+@click.option("--reason", required=True)
+def session_extend(code: str, minutes: float, reason: str) -> None:
+    """Give the participant's current session more time."""
+    change_clock(code, "extend", reason, minutes)
+
+
+COMMANDS = (serve, study, participants, researcher, session_clock)

@@ -82,3 +82,21 @@ def test_the_first_start_prepares_the_demo_and_later_starts_reuse_it(data: str) 
     assert count(data, StudyVersion) == len(list(STUDIES_DIR.glob("*.toml")))
     mode = (get_settings().data_dir / "researcher-password").stat().st_mode & 0o777
     assert mode == 0o600
+
+
+def test_a_session_clock_is_paused_and_extended_with_reasons(data: str) -> None:
+    from app.editor.service import start_editing
+    from app.models import AuditEvent, StudySession
+
+    sasslab("study", "load", str(STUDIES_DIR / "demo.toml"))
+    code = json.loads(sasslab("participants", "add", "demo", "--json").stdout)[0]["code"]
+    assert sasslab("session", "pause", code, "--reason", "too early").exit_code == 1, "not editing yet"
+    with make_session_factory(make_engine(data))() as db, db.begin():
+        session = db.scalar(select(StudySession).where(StudySession.number == 1))
+        assert session is not None
+        start_editing(session)
+    assert "min left" in sasslab("session", "extend", code, "--minutes", "5", "--reason", "slow queue").output
+    assert sasslab("session", "pause", code, "--reason", "fire alarm").exit_code == 0
+    assert sasslab("session", "resume", code, "--reason", "back").exit_code == 0
+    assert sasslab("session", "pause", "ZZZZ-ZZZZ", "--reason", "x").exit_code == 1
+    assert count(data, AuditEvent) == 3

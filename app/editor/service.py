@@ -252,6 +252,7 @@ def submit_if_due(db: Session, session: StudySession, participant: Participant,
 
 def pause(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
     """Stop the session's clock, with the reason in the audit log."""
+    require_reason(reason)
     if session.paused_at is not None or session.status != SessionStatus.EDITING:
         raise Conflict("Only a running clock can be paused.")
     session.paused_at = now or utcnow()
@@ -260,6 +261,7 @@ def pause(db: Session, session: StudySession, actor: str, reason: str, now: date
 
 def resume(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
     """Restart a paused clock; the deadline moves on by the pause's length."""
+    require_reason(reason)
     if session.paused_at is None:
         raise Conflict("The clock is not paused.")
     now = now or utcnow()
@@ -273,6 +275,7 @@ def resume(db: Session, session: StudySession, actor: str, reason: str, now: dat
 
 def extend(db: Session, session: StudySession, actor: str, minutes: float, reason: str) -> None:
     """Give the session more time, with the reason in the audit log."""
+    require_reason(reason)
     if session.status != SessionStatus.EDITING or session.deadline_at is None:
         raise Conflict("Only a running, timed session can be extended.")
     if not 0 < minutes <= 600:
@@ -284,11 +287,15 @@ def extend(db: Session, session: StudySession, actor: str, minutes: float, reaso
 def audit(db: Session, session: StudySession, actor: str, action: str, reason: str,
           detail: dict[str, Any] | None = None) -> None:
     """One audit event about a session."""
-    if not reason.strip():
-        raise ValueError("Give a reason: it goes into the audit log.")
     participant = db.get_one(Participant, session.participant_id)
     db.add(AuditEvent(actor=actor, action=action, participant_id=participant.id, session_id=session.id,
                       study_version_id=participant.study_version_id, reason=reason.strip(), detail=detail))
+
+
+def require_reason(reason: str) -> None:
+    """A researcher's change to a session needs a reason, for the audit log."""
+    if not reason.strip():
+        raise ValueError("Give a reason: it goes into the audit log.")
 
 
 @cache

@@ -108,8 +108,13 @@ def test_a_participant_in_the_browser(platform: tuple[Cluster, Server], browser:
     page.keyboard.press("Control+End")
     page.keyboard.type("\n# my first idea\n")
     page.wait_for_function("() => /Saved/.test(document.getElementById('save-state').textContent)")
+    set_code = "source => document.querySelector('.CodeMirror').CodeMirror.setValue(source)"
+    page.evaluate(set_code, "def shaping(state, action, next_state):\n    return (\n")
+    page.click("#run-button")
+    page.wait_for_selector(".cm-error-line")
+    assert "line" in (page.text_content("#code-error") or ""), "the error names its line"
     good = (REFERENCE / "qr_toward_prey.py").read_text()
-    page.evaluate("source => document.querySelector('.CodeMirror').CodeMirror.setValue(source)", good)
+    page.evaluate(set_code, good)
     page.click("#run-button")
     seen: set[int] = set()
     timeline = []
