@@ -41,6 +41,7 @@ test: $(STAMP) sandbox browser
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports
 	$(VENV)/bin/sasslab warm  # sandboxed children read the compile cache, never write it
+	npm test --silent         # the page scripts, on node's own test runner
 	$(VENV)/bin/pytest
 	@if $(PY) -c "import sqlalchemy as s; s.create_engine('$(TEST_POSTGRES)').connect().close()" 2>/dev/null; then \
 	  echo "database tests on PostgreSQL"; \
