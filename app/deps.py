@@ -63,5 +63,17 @@ def current_researcher(request: Request, db: DbDep) -> Researcher:
     return researcher
 
 
+async def posted_form(request: Request) -> dict[str, str]:
+    """The posted form's text fields, read on the event loop (uploads are ignored).
+
+    Endpoints take the form through this dependency so that they can be plain functions,
+    which FastAPI runs in its thread pool: an async endpoint would do its database work on
+    the event loop, where waiting for SQLite's write lock stalls every other request.
+    """
+    form = await request.form()
+    return {key: value for key, value in form.items() if isinstance(value, str)}
+
+
+PostedForm = Annotated[dict[str, str], Depends(posted_form)]
 CurrentParticipant = Annotated[Participant, Depends(current_participant)]
 CurrentResearcher = Annotated[Researcher, Depends(current_researcher)]

@@ -15,7 +15,7 @@ from app.core.db import utcnow
 from app.core.errors import FormErrors
 from app.core.security import limiter, verify_csrf
 from app.core.templating import render
-from app.deps import CurrentParticipant, DbDep, SettingsDep
+from app.deps import CurrentParticipant, DbDep, PostedForm, SettingsDep
 from app.editor import service as editor
 from app.models import Participant, StudySession
 from app.participation import flow, service
@@ -47,9 +47,9 @@ def join_form(request: Request) -> Response:
 
 
 @router.post("/join")
-async def join_by_code(request: Request, db: DbDep, settings: SettingsDep) -> Response:
+def join_by_code(request: Request, form: PostedForm, db: DbDep, settings: SettingsDep) -> Response:
     """Sign in with a typed code (rate-limited per address against guessing)."""
-    code = str((await request.form()).get("code") or "")
+    code = form.get("code", "")
     address = request.client.host if request.client else "unknown"
     wait = limiter(request, "join", settings.joins_per_minute).hit(address)
     if wait is not None:
@@ -108,12 +108,12 @@ def show_page(page: str, request: Request, participant: CurrentParticipant, db: 
 
 
 @router.post("/s/{page}")
-async def submit_page(page: str, request: Request, participant: CurrentParticipant, db: DbDep) -> Response:
+def submit_page(page: str, request: Request, form: PostedForm, participant: CurrentParticipant,
+                db: DbDep) -> Response:
     """Submit the current page; a stale form (another tab moved on) just redirects."""
     current = resolve(db, participant)
     if page != current or page not in SUBMIT:
         return see_other(f"/s/{current}")
-    form = {key: value for key, value in (await request.form()).items() if isinstance(value, str)}
     context = PageContext(request, db, participant)
     try:
         SUBMIT[page](context, form)

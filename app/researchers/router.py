@@ -7,7 +7,7 @@ from fastapi.responses import RedirectResponse, Response
 
 from app.core.security import limiter, verify_csrf
 from app.core.templating import render
-from app.deps import CurrentResearcher, DbDep, SettingsDep
+from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
 from app.researchers import service
 
 router = APIRouter(prefix="/researcher", dependencies=[Depends(verify_csrf)])
@@ -20,10 +20,9 @@ def login_form(request: Request) -> Response:
 
 
 @router.post("/login")
-async def login(request: Request, db: DbDep, settings: SettingsDep) -> Response:
+def login(request: Request, form: PostedForm, db: DbDep, settings: SettingsDep) -> Response:
     """Sign in (rate-limited per address against guessing)."""
-    form = await request.form()
-    username, password = str(form.get("username") or ""), str(form.get("password") or "")
+    username, password = form.get("username", ""), form.get("password", "")
     address = request.client.host if request.client else "unknown"
     wait = limiter(request, "login", settings.joins_per_minute).hit(address)
     researcher = None if wait is not None else service.authenticate(db, username, password)
