@@ -202,11 +202,23 @@ def warm() -> None:
 @click.option("--rounds", default=5, show_default=True, help="Rounds of the sandbox benchmark.")
 @click.option("--latency", is_flag=True,
               help="Instead: the delay from a batch's emission to its committed row.")
-@click.option("--database-url", help="With --latency: the database (default: a fresh SQLite file).")
+@click.option("--load", is_flag=True,
+              help="Instead: autosave latency with many participants in the editor of a running platform.")
+@click.option("--participants", default=30, show_default=True, type=click.IntRange(1, 500),
+              help="With --load: simulated participants.")
+@click.option("--seconds", default=60, show_default=True, type=click.IntRange(1, 540),
+              help="With --load: how long they work in the editor (the demo's sessions last 10 min).")
+@click.option("--database-url",
+              help="With --latency or --load: the database (default: a fresh SQLite file).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
-def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, latency: bool,
-          database_url: str | None, json_path: Path | None) -> None:
+def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, latency: bool, load: bool,
+          participants: int, seconds: int, database_url: str | None, json_path: Path | None) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
+    if load:
+        from benchmarks.load import run_load_benchmark
+
+        write_json(json_path, run_load_benchmark(participants, seconds, database_url, log=console.print))
+        return
     if latency:
         from benchmarks.latency import run_latency_benchmark
 

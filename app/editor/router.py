@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import json
 from collections.abc import AsyncIterator
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 from fastapi import APIRouter, Depends, HTTPException, Request
 from fastapi.responses import StreamingResponse
@@ -49,6 +49,24 @@ async def read_json(request: Request, model: type[M], settings: Settings) -> M:
                                  "reload the page (your code is saved).") from None
 
 
+async def code_body(request: Request, settings: SettingsDep) -> CodeIn:
+    """The posted code and its sequence number."""
+    return await read_json(request, CodeIn, settings)
+
+
+async def source_body(request: Request, settings: SettingsDep) -> SourceIn:
+    """The posted code."""
+    return await read_json(request, SourceIn, settings)
+
+
+# The body is read on the event loop by these dependencies, so that the endpoints can be plain
+# functions, which FastAPI runs in its thread pool. An async endpoint would run its database
+# work on the event loop: waiting there for SQLite's write lock (held by another request whose
+# commit is queued behind the loop) stalls the whole server for the busy timeout.
+CodeBody = Annotated[CodeIn, Depends(code_body)]
+SourceBody = Annotated[SourceIn, Depends(source_body)]
+
+
 def editing_session(db: Session, participant: Participant) -> StudySession:
     """The participant's session, which must be the one in the editor."""
     session = participation.session_of(db, participant)
@@ -68,10 +86,9 @@ def size_checked(source: str, settings: Settings) -> str:
 
 
 @router.post("/editor/save")
-async def save(request: Request, participant: CurrentParticipant, db: DbDep,
-               settings: SettingsDep) -> dict[str, Any]:
+def save(request: Request, participant: CurrentParticipant, body: CodeBody, db: DbDep,
+         settings: SettingsDep) -> dict[str, Any]:
     """Autosave: store the code if it changed (an older save arriving late is ignored)."""
-    body = await read_json(request, CodeIn, settings)
     wait = limiter(request, "save", settings.saves_per_minute).hit(f"participant:{participant.id}")
     if wait is not None:
         raise HTTPException(429, f"Saving too often; the next save is in {wait:.0f} s.")
@@ -84,10 +101,9 @@ async def save(request: Request, participant: CurrentParticipant, db: DbDep,
 
 
 @router.post("/editor/check")
-async def check(request: Request, participant: CurrentParticipant, db: DbDep,
-                settings: SettingsDep) -> dict[str, Any]:
+def check(participant: CurrentParticipant, body: SourceBody, db: DbDep,
+          settings: SettingsDep) -> dict[str, Any]:
     """The static check only: syntax, the function, its parameters."""
-    body = await read_json(request, SourceIn, settings)
     session = editing_session(db, participant)
     group = study_of(participation.version_of(db, participant)).group(participant.group_key)
     error = service.static_check(size_checked(body.source, settings), session.condition, group.tile_coding)
@@ -95,10 +111,9 @@ async def check(request: Request, participant: CurrentParticipant, db: DbDep,
 
 
 @router.post("/editor/run")
-async def run(request: Request, participant: CurrentParticipant, db: DbDep,
-              settings: SettingsDep) -> dict[str, Any]:
+def run(participant: CurrentParticipant, body: CodeBody, db: DbDep,
+        settings: SettingsDep) -> dict[str, Any]:
     """Save, check, then queue a sandboxed test run; a static error comes back without a run."""
-    body = await read_json(request, CodeIn, settings)
     session = editing_session(db, participant)
     study = study_of(participation.version_of(db, participant))
     outcome = service.start_run(db, session, study, study.group(participant.group_key),
@@ -124,10 +139,9 @@ def state(participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
 
 
 @router.post("/editor/submit")
-async def submit(request: Request, participant: CurrentParticipant, db: DbDep,
-                 settings: SettingsDep) -> dict[str, Any]:
+def submit(participant: CurrentParticipant, body: CodeBody, db: DbDep,
+           settings: SettingsDep) -> dict[str, Any]:
     """Save the final code and submit it; then the questionnaires."""
-    body = await read_json(request, CodeIn, settings)
     session = editing_session(db, participant)
     if session.status == "editing":
         service.save_code(db, session, size_checked(body.source, settings), body.seq,
@@ -207,17 +221,23 @@ async def run_events(request: Request, sessions: sessionmaker[Session], run_id: 
 
 def read_progress(sessions: sessionmaker[Session], run_id: int,
                   after: int) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Points stored after ``after``, and the run's status.
+    """Points stored after ``after``, and the run's status (with its outcome once finished).
 
     The status is read first: a run seen finished had stored all its points before, so the
     points read next include the last one.
     """
     with sessions() as db:
-        run = db.get_one(Run, run_id)
-        rows = db.scalars(select(RunBatch).where(RunBatch.run_id == run_id, RunBatch.id > after)
+        # Every open live curve polls four times a second: only the status column and the
+        # points' own columns, not the run's code, request and result, which only the end needs.
+        status = db.execute(select(Run.status).where(Run.id == run_id)).scalar_one()
+        rows = db.execute(select(RunBatch.id, RunBatch.repetition, RunBatch.index, RunBatch.games,
+                                 RunBatch.score)
+                          .where(RunBatch.run_id == run_id, RunBatch.id > after)
                           .order_by(RunBatch.id).limit(BATCHES_PER_POLL)).all()
-        batches = [{"id": row.id, "repetition": row.repetition, "index": row.index, "games": row.games,
-                    "score": row.score} for row in rows]
+        batches = [row._asdict() for row in rows]
+        if status not in FINISHED:
+            return batches, {"status": status}
+        run = db.get_one(Run, run_id)
         return batches, {"status": run.status, "average": run.average, "asymptotic": run.asymptotic,
                          "error": service.run_error(run), "replay": service.has_replay(run)}
 

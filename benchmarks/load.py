@@ -1,0 +1,442 @@
+"""Autosave latency with a roomful of participants in the editor at once, on the real platform.
+
+``sasslab bench --load [--participants 30] [--seconds 60] [--database-url URL]`` starts
+``sasslab serve`` (web app, deadline scheduler and a sandboxed worker) on a fresh database
+(SQLite in a temporary folder, or a new database on the given PostgreSQL server, dropped
+afterwards), walks N simulated participants through the demo study into the editor, and lets
+each one autosave every 2 s and start a test run every 20 s, following its live curve, as the
+editor page does. It reports the autosave latency they saw, the errors, and what became of
+the runs.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import os
+import random
+import re
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from collections import Counter
+from collections.abc import AsyncIterator, Callable, Iterator
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import httpx
+from rich.console import Console
+from rich.table import Table
+from sqlalchemy import create_engine
+from sqlalchemy.engine import URL, make_url
+
+from app.core.config import Settings
+from app.core.db import make_engine, make_session_factory
+from app.participation.service import enrol
+from app.serve import DEMO_SLUG, prepare
+from app.studies.service import latest_version
+
+Log = Callable[[Any], None]
+SAVE_EVERY = 2.0
+"""Seconds between a participant's autosaves (the editor saves a few seconds after typing)."""
+RUN_EVERY = 20.0
+"""Seconds between a participant's test runs."""
+MAX_SECONDS = 540
+"""The demo study's sessions last 10 minutes; a longer window would end in auto-submissions."""
+TARGET_P95_MS = 100.0
+STARTUP_SECONDS = 180.0
+STOP_SECONDS = 60.0
+WORKER_READY = "compile cache ready"
+"""What ``sasslab worker`` prints once it takes runs: measuring starts after it."""
+CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
+EDITOR_DATA = re.compile(r'<script id="editor-data" type="application/json">(.*?)</script>', re.S)
+console = Console(stderr=True)
+
+
+@dataclass
+class Tally:
+    """What all participants measured (one event loop, so no locks)."""
+
+    saves: int = 0
+    save_ms: list[float] = field(default_factory=list)
+    """Every autosave's wait, failed ones too: a timed-out save kept its participant waiting."""
+    run_start_ms: list[float] = field(default_factory=list)
+    errors: Counter[str] = field(default_factory=Counter)
+    runs_started: int = 0
+    outcomes: Counter[str] = field(default_factory=Counter)
+    points: int = 0
+
+
+@dataclass
+class Participant:
+    """One simulated browser in the editor: its cookie jar, CSRF token and code."""
+
+    client: httpx.AsyncClient
+    csrf: str
+    template: str
+    seq: int = 0
+    following: set[asyncio.Task[None]] = field(default_factory=set)
+
+    def next_code(self) -> dict[str, Any]:
+        """The next save's body: the template with a changed last line, and a higher seq."""
+        self.seq += 1
+        return {"source": f"{self.template}\n# edit {self.seq}\n", "seq": self.seq}
+
+
+def run_load_benchmark(participants: int = 30, seconds: int = 60, database_url: str | None = None,
+                       log: Log = console.print) -> dict[str, Any]:
+    """Start the platform on a fresh database, load it with participants, report the figures."""
+    if not 1 <= seconds <= MAX_SECONDS:
+        raise ValueError(f"--seconds must be between 1 and {MAX_SECONDS} (the demo's time limit)")
+    with tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder, \
+            scratch_database(database_url, Path(folder)) as url:
+        port = free_port()
+        env = platform_environment(Path(folder), url if database_url else None, port)
+        tokens = prepare_participants(env, participants)
+        with exit_on_sigterm(), running_platform(env, port, Path(folder) / "serve.log", log):
+            log(f"{participants} participants join and open the editor")
+            tally = asyncio.run(simulate(env["SASSLAB_BASE_URL"], tokens, seconds, log))
+    figures = summary(tally, participants, seconds, make_url(url).get_backend_name())
+    # Other work on the machine shows here (this run alone adds about 3: two runs and the web app).
+    figures["load_average"] = round(os.getloadavg()[0], 2)
+    log(figures_table(figures))
+    return figures
+
+
+@contextmanager
+def scratch_database(server_url: str | None, folder: Path) -> Iterator[str]:
+    """An empty database: an SQLite file in ``folder``, or a new one on the given server."""
+    if server_url is None:
+        yield f"sqlite:///{folder / 'sasslab.db'}"
+        return
+    with temporary_postgres_database(make_url(server_url)) as url:
+        yield url
+
+
+@contextmanager
+def temporary_postgres_database(server: URL) -> Iterator[str]:
+    """A new, uniquely named database on the server, dropped afterwards."""
+    # Made through the maintenance database, so each run starts from nothing and an interrupted
+    # run's leftovers never meet the next one.
+    name = f"sasslab_load_{uuid.uuid4().hex[:12]}"
+    admin = create_engine(server.set(database="postgres"), isolation_level="AUTOCOMMIT")
+    try:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'CREATE DATABASE "{name}"')
+        yield server.set(database=name).render_as_string(hide_password=False)
+    finally:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        admin.dispose()
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on now."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+def platform_environment(folder: Path, database_url: str | None, port: int) -> dict[str, str]:
+    """The variables the platform runs with: its own data folder, and limits no participant hits."""
+    env = {key: value for key, value in os.environ.items() if key not in ("DATABASE_URL", "REDIS_URL")}
+    # The embedded broker, as `sasslab serve` runs by default; a REDIS_URL in the caller's
+    # environment would send the runs to some other worker.
+    env.update({"SASSLAB_DATA_DIR": str(folder / "data"), "SASSLAB_BASE_URL": f"http://127.0.0.1:{port}",
+                "RUNS_PER_MINUTE": "1000", "SAVES_PER_MINUTE": "10000"})
+    if database_url is not None:
+        env["DATABASE_URL"] = database_url
+    return env
+
+
+def settings_from(env: dict[str, str]) -> Settings:
+    """The settings the platform will read from ``env``."""
+    names = ("SASSLAB_DATA_DIR", "SASSLAB_BASE_URL", "RUNS_PER_MINUTE", "SAVES_PER_MINUTE", "DATABASE_URL")
+    return Settings.model_validate({name: env[name] for name in names if name in env})
+
+
+def prepare_participants(env: dict[str, str], count: int) -> list[str]:
+    """Migrate, load the studies, and enrol ``count`` participants in the demo; their link tokens."""
+    settings = settings_from(env)
+    prepare(settings)
+    engine = make_engine(settings.effective_database_url)
+    try:
+        with make_session_factory(engine)() as db, db.begin():
+            version = latest_version(db, DEMO_SLUG)
+            if version is None:
+                raise RuntimeError("the demo study did not load")
+            return [enrolment.token for enrolment in enrol(db, version, count)]
+    finally:
+        engine.dispose()
+
+
+@contextmanager
+def exit_on_sigterm() -> Iterator[None]:
+    """Let SIGTERM (a CI timeout, `kill`) unwind like Ctrl+C, so the server is stopped too."""
+    previous = signal.signal(signal.SIGTERM, exit_now)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def exit_now(signum: int, _frame: Any) -> None:
+    """Raise SystemExit with the shell's code for death by that signal."""
+    sys.exit(128 + signum)
+
+
+@contextmanager
+def running_platform(env: dict[str, str], port: int, log_path: Path, log: Log) -> Iterator[None]:
+    """`sasslab serve` on ``port`` until the block ends, however it ends."""
+    command = [sys.executable, "-c", "from app.cli import main; main()", "serve",
+               "--host", "127.0.0.1", "--port", str(port), "--concurrency", "2"]
+    log(f"starting sasslab serve on port {port} (log: {log_path})")
+    started = time.monotonic()
+    with log_path.open("wb") as output:
+        # Its own process group: Ctrl+C reaches only this process, which then stops the web
+        # app, the worker and the worker's children together.
+        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT,
+                                   start_new_session=True)
+        try:
+            wait_until_ready(process, env["SASSLAB_BASE_URL"], log_path)
+            log(f"platform ready in {time.monotonic() - started:.1f} s")
+            yield
+        finally:
+            stop_process_group(process)
+
+
+def wait_until_ready(process: subprocess.Popen[bytes], base_url: str, log_path: Path) -> None:
+    """Return once the web app answers and the worker takes runs; RuntimeError if it dies first."""
+    deadline = time.monotonic() + STARTUP_SECONDS
+    while not (answers(base_url) and WORKER_READY in log_path.read_text(errors="replace")):
+        if process.poll() is not None:
+            raise RuntimeError(f"sasslab serve exited with {process.returncode}:\n{tail(log_path)}")
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"sasslab serve not ready after {STARTUP_SECONDS:.0f} s:\n{tail(log_path)}")
+        time.sleep(0.2)
+
+
+def answers(base_url: str) -> bool:
+    """True once GET / gets any HTTP answer."""
+    try:
+        httpx.get(f"{base_url}/", timeout=2)
+    except httpx.HTTPError:
+        return False
+    return True
+
+
+def tail(path: Path, lines: int = 30) -> str:
+    """The end of a log file."""
+    return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+
+
+def stop_process_group(process: subprocess.Popen[bytes]) -> None:
+    """SIGTERM the server's process group, wait for it, then SIGKILL whatever is left."""
+    with suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    with suppress(subprocess.TimeoutExpired):
+        process.wait(timeout=STOP_SECONDS)
+    # A worker child still finishing its run after the leader exited would keep the database open.
+    with suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+
+
+async def simulate(base_url: str, tokens: list[str], seconds: float, log: Log) -> Tally:
+    """Every participant enters the editor, then all of them work in it for ``seconds``."""
+    tally = Tally()
+    clients = [httpx.AsyncClient(base_url=base_url, timeout=30) for _ in tokens]
+    try:
+        # One at a time: joining is not what is measured, and the join pages' form handlers
+        # wait for SQLite's write lock on the event loop, so simultaneous joins can stall each
+        # other for the whole busy timeout.
+        editors = [await enter_editor(client, token) for client, token in zip(clients, tokens, strict=True)]
+        log(f"measuring for {seconds:.0f} s")
+        until = asyncio.get_running_loop().time() + seconds
+        await asyncio.gather(*(work(editor, tally, until) for editor in editors))
+        await stop_following(editors)
+    finally:
+        await asyncio.gather(*(client.aclose() for client in clients))
+    return tally
+
+
+async def enter_editor(client: httpx.AsyncClient, token: str) -> Participant:
+    """Join by link, consent, skip the optional questions, read the tutorial: the editor's page."""
+    page = await client.get(f"/join/{token}", follow_redirects=True)
+    page = await submit_form(client, page, "/s/consent", {"agree": "yes"})
+    page = await submit_form(client, page, "/s/demographics", {})
+    page = await submit_form(client, page, "/s/tutorial", {})
+    if page.url.path != "/s/editor":
+        raise RuntimeError(f"a participant ended on {page.url.path}, not the editor ({page.status_code})")
+    data = EDITOR_DATA.search(page.text)
+    if data is None:
+        raise RuntimeError("the editor page has no editor-data")
+    return Participant(client, csrf_of(page), json.loads(data.group(1))["source"])
+
+
+async def submit_form(client: httpx.AsyncClient, page: httpx.Response, path: str,
+                      fields: dict[str, str]) -> httpx.Response:
+    """Post a page's form with the CSRF token it carries; the page the server sends back."""
+    if page.url.path != path:
+        raise RuntimeError(f"a participant expected {path} but is on {page.url.path} ({page.status_code})")
+    return await client.post(path, data={"csrf_token": csrf_of(page), **fields}, follow_redirects=True)
+
+
+def csrf_of(page: httpx.Response) -> str:
+    """The CSRF token in a page's meta tag."""
+    match = CSRF.search(page.text)
+    if match is None:
+        raise RuntimeError(f"{page.url.path} has no CSRF token ({page.status_code})")
+    return match.group(1)
+
+
+async def work(editor: Participant, tally: Tally, until: float) -> None:
+    """Autosave and start runs until ``until``, each on its own clock."""
+    await asyncio.gather(autosaves(editor, tally, until), test_runs(editor, tally, until))
+
+
+async def ticks(period: float, until: float) -> AsyncIterator[None]:
+    """Every ``period`` seconds from a random phase until ``until`` (spreads participants out)."""
+    loop = asyncio.get_running_loop()
+    moment = loop.time() + random.uniform(0, period)
+    while True:
+        now = loop.time()
+        # Ticks missed while an answer was slow are skipped, as a browser's timer would.
+        moment += period * max(0, math.ceil((now - moment) / period))
+        if moment >= until:
+            return
+        await asyncio.sleep(moment - now)
+        yield
+        moment += period
+
+
+async def autosaves(editor: Participant, tally: Tally, until: float) -> None:
+    """Save changed code every SAVE_EVERY seconds, timing each save."""
+    async for _ in ticks(SAVE_EVERY, until):
+        started = time.perf_counter()
+        response = await post_json(editor, "/api/editor/save", editor.next_code(), tally, "save")
+        tally.save_ms.append((time.perf_counter() - started) * 1000)
+        tally.saves += response is not None
+
+
+async def test_runs(editor: Participant, tally: Tally, until: float) -> None:
+    """Start a run every RUN_EVERY seconds and follow its live curve in the background."""
+    async for _ in ticks(RUN_EVERY, until):
+        started = time.perf_counter()
+        response = await post_json(editor, "/api/editor/run", editor.next_code(), tally, "run")
+        tally.run_start_ms.append((time.perf_counter() - started) * 1000)
+        if response is None:
+            continue
+        run_id = response.get("run_id")
+        if run_id is None:
+            tally.errors["run refused: " + str((response.get("error") or {}).get("kind"))] += 1
+            continue
+        tally.runs_started += 1
+        task = asyncio.create_task(follow_run(editor, run_id, tally))
+        editor.following.add(task)
+        task.add_done_callback(editor.following.discard)
+
+
+async def post_json(editor: Participant, path: str, body: dict[str, Any], tally: Tally,
+                    name: str) -> dict[str, Any] | None:
+    """POST with the CSRF header; the JSON answer, or None after counting the error."""
+    try:
+        response = await editor.client.post(path, json=body, headers={"X-CSRF-Token": editor.csrf})
+    except httpx.HTTPError as error:
+        tally.errors[f"{name}: {type(error).__name__}"] += 1
+        return None
+    if response.status_code != 200:
+        tally.errors[f"{name}: HTTP {response.status_code}"] += 1
+        return None
+    answer: dict[str, Any] = response.json()
+    return answer
+
+
+async def follow_run(editor: Participant, run_id: int, tally: Tally) -> None:
+    """Read a run's server-sent events until its end, counting the points."""
+    # No read timeout: a queued run sends nothing but a keep-alive every 15 s.
+    timeout = httpx.Timeout(30, read=None)
+    try:
+        async with editor.client.stream("GET", f"/api/runs/{run_id}/events", timeout=timeout) as response:
+            if response.status_code != 200:
+                tally.errors[f"events: HTTP {response.status_code}"] += 1
+                return
+            await read_events(response, tally)
+    except httpx.HTTPError as error:
+        tally.errors[f"events: {type(error).__name__}"] += 1
+
+
+async def read_events(response: httpx.Response, tally: Tally) -> None:
+    """Count `batch` events; record the `end` event's status."""
+    name = ""
+    async for line in response.aiter_lines():
+        if line.startswith("event: "):
+            name = line.removeprefix("event: ")
+        elif line.startswith("data: ") and name == "batch":
+            tally.points += 1
+        elif line.startswith("data: ") and name == "end":
+            tally.outcomes[json.loads(line.removeprefix("data: "))["status"]] += 1
+            return
+
+
+async def stop_following(editors: list[Participant]) -> None:
+    """Close the live curves of runs still going when the window ends."""
+    tasks = [task for editor in editors for task in editor.following]
+    for task in tasks:
+        task.cancel()
+    await asyncio.gather(*tasks, return_exceptions=True)
+
+
+def percentile(values: list[float], share: float) -> float | None:
+    """The nearest-rank percentile (``share`` in 0..100), or None without values."""
+    if not values:
+        return None
+    ordered = sorted(values)
+    return ordered[max(0, math.ceil(share / 100 * len(ordered)) - 1)]
+
+
+def summary(tally: Tally, participants: int, seconds: int, database: str) -> dict[str, Any]:
+    """The figures as plain data."""
+    p95 = percentile(tally.save_ms, 95)
+    return {
+        "participants": participants, "seconds": seconds, "cores": os.cpu_count(), "database": database,
+        "autosaves": tally.saves,
+        "autosave_ms": {"p50": percentile(tally.save_ms, 50), "p95": p95,
+                        "p99": percentile(tally.save_ms, 99), "max": max(tally.save_ms, default=None)},
+        "errors": dict(tally.errors), "runs_started": tally.runs_started,
+        "runs_finished": sum(tally.outcomes.values()), "run_outcomes": dict(tally.outcomes),
+        "run_start_p95_ms": percentile(tally.run_start_ms, 95), "points": tally.points,
+        "target_p95_ms": TARGET_P95_MS,
+        "target_met": p95 is not None and p95 < TARGET_P95_MS and not tally.errors,
+    }
+
+
+def milliseconds(value: float | None) -> str:
+    """A latency for the table."""
+    return "-" if value is None else f"{value:.1f} ms"
+
+
+def figures_table(figures: dict[str, Any]) -> Table:
+    """The figures as a table for the terminal."""
+    saves = figures["autosave_ms"]
+    table = Table("figure", "value", title=f"{figures['participants']} participants, {figures['seconds']} s, "
+                  f"{figures['database']}, {figures['cores']} cores, load {figures['load_average']}")
+    rows = [("autosaves", str(figures["autosaves"])),
+            *((f"autosave {name}", milliseconds(saves[name])) for name in ("p50", "p95", "p99", "max")),
+            ("errors", ", ".join(f"{k}: {v}" for k, v in figures["errors"].items()) or "0"),
+            ("runs started", str(figures["runs_started"])),
+            ("runs finished", f"{figures['runs_finished']} "
+                              f"({', '.join(f'{k} {v}' for k, v in figures['run_outcomes'].items())})"),
+            ("run start p95", milliseconds(figures["run_start_p95_ms"])),
+            ("live points received", str(figures["points"])),
+            ("autosave p95 < 100 ms, no errors", "yes" if figures["target_met"] else "NO")]
+    for row in rows:
+        table.add_row(*row)
+    return table
