@@ -32,6 +32,7 @@ DEMO_SLUG = "demo"
 RESEARCHER = "researcher"
 DEMO_PARTICIPANTS = 2
 PR_SET_PDEATHSIG = 1
+WORKER_NICENESS = 10
 
 
 @dataclass(frozen=True)
@@ -90,9 +91,14 @@ def demo_participants(db: Session, settings: Settings) -> tuple[list[str], list[
 
 def start_worker(concurrency: int) -> subprocess.Popen[bytes]:
     """A `sasslab worker` process beside the web app (same settings, same environment), in a
-    process group of its own, which dies with this process even if it is killed."""
-    command = [sys.executable, "-c", "from app.cli import main; main()", "worker",
-               f"--concurrency={concurrency}", "--loglevel=warning"]
+    process group of its own, which dies with this process even if it is killed.
+
+    It runs at a lower CPU priority: on one host, a roomful of participants' runs would
+    otherwise slow every page and autosave (dedicated worker hosts run at the usual one).
+    """
+    command = ["nice", "-n", str(WORKER_NICENESS), sys.executable, "-c",
+               "from app.cli import main; main()", "worker", f"--concurrency={concurrency}",
+               "--loglevel=warning"]
     return subprocess.Popen(command, start_new_session=True, preexec_fn=die_with_parent)
 
 

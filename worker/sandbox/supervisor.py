@@ -26,7 +26,6 @@ from worker.sandbox.jail import Jail
 from worker.sandbox.protocol import MAX_LINE_BYTES, ProtocolViolation, StreamCheck, decode, new_key
 
 GRACE_SECONDS = 2.0
-CHILD_NICENESS = 10
 """How long after its wall limit the child has to report it before it is killed."""
 POLL_SECONDS = 0.1
 INTERNAL = "internal error, the researcher has been notified"
@@ -60,12 +59,6 @@ def check_for(request: dict[str, Any]) -> StreamCheck:
                        procedure.batch_games, request.get("first_repetition", 0))
 
 
-def lowered(command: list[str]) -> list[str]:
-    """The command at a lower CPU priority: participant code yields to the web app and the
-    runner (on a shared host a roomful of runs would otherwise slow every page and autosave)."""
-    return ["nice", "-n", str(CHILD_NICENESS), *command]
-
-
 class Child:
     """A jailed child started before its job, so that it loads the engine while nobody waits.
 
@@ -79,7 +72,7 @@ class Child:
         self.result_r, result_w = os.pipe()
         try:
             self.process = subprocess.Popen(
-                lowered(jail.command(tmp_mb, self.folder.name, spare)), stdin=subprocess.PIPE,
+                jail.command(tmp_mb, self.folder.name, spare), stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=jail.environment(),
                 cwd=self.folder.name, pass_fds=(result_w,), start_new_session=True)
         except BaseException:
