@@ -51,7 +51,8 @@ RUN_EVERY = 20.0
 MAX_SECONDS = 540
 """The demo study's sessions last 10 minutes; a longer window would end in auto-submissions."""
 TARGET_P95_MS = 100.0
-STARTUP_SECONDS = 180.0
+STARTUP_SECONDS = 600.0
+"""A worker with a cold compile cache on a busy machine takes minutes to be ready."""
 STOP_SECONDS = 60.0
 WORKER_READY = "compile cache ready"
 """What ``sasslab worker`` prints once it takes runs: measuring starts after it."""
@@ -95,16 +96,17 @@ def run_load_benchmark(participants: int = 30, seconds: int = 60, database_url: 
     """Start the platform on a fresh database, load it with participants, report the figures."""
     if not 1 <= seconds <= MAX_SECONDS:
         raise ValueError(f"--seconds must be between 1 and {MAX_SECONDS} (the demo's time limit)")
-    with tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder, \
+    with exit_on_sigterm(), tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder, \
             scratch_database(database_url, Path(folder)) as url:
         port = free_port()
         env = platform_environment(Path(folder), url if database_url else None, port)
         tokens = prepare_participants(env, participants)
-        with exit_on_sigterm(), running_platform(env, port, Path(folder) / "serve.log", log):
+        with running_platform(env, port, Path(folder) / "serve.log", log):
             log(f"{participants} participants join and open the editor")
             tally = asyncio.run(simulate(env["SASSLAB_BASE_URL"], tokens, seconds, log))
     figures = summary(tally, participants, seconds, make_url(url).get_backend_name())
-    # Other work on the machine shows here (this run alone adds about 3: two runs and the web app).
+    # How busy the machine was: this run's two sandboxed runs and web app are part of it; much
+    # more means other work competed for the cores.
     figures["load_average"] = round(os.getloadavg()[0], 2)
     log(figures_table(figures))
     return figures
@@ -254,10 +256,7 @@ async def simulate(base_url: str, tokens: list[str], seconds: float, log: Log) -
     tally = Tally()
     clients = [httpx.AsyncClient(base_url=base_url, timeout=30) for _ in tokens]
     try:
-        # One at a time: joining is not what is measured, and the join pages' form handlers
-        # wait for SQLite's write lock on the event loop, so simultaneous joins can stall each
-        # other for the whole busy timeout.
-        editors = [await enter_editor(client, token) for client, token in zip(clients, tokens, strict=True)]
+        editors = await asyncio.gather(*(enter_editor(c, t) for c, t in zip(clients, tokens, strict=True)))
         log(f"measuring for {seconds:.0f} s")
         until = asyncio.get_running_loop().time() + seconds
         await asyncio.gather(*(work(editor, tally, until) for editor in editors))

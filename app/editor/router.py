@@ -20,7 +20,7 @@ from app.core.security import limiter, verify_csrf
 from app.deps import CurrentParticipant, DbDep, SettingsDep
 from app.editor import service
 from app.editor.schemas import CodeIn, SourceIn
-from app.models import Participant, Run, RunBatch, SnapshotReason, StudySession
+from app.models import Participant, Run, RunBatch, RunStatus, SnapshotReason, StudySession
 from app.participation import service as participation
 from app.runs.service import FINISHED, request_cancel
 from app.studies.service import study_of
@@ -28,6 +28,9 @@ from app.studies.service import study_of
 router = APIRouter(prefix="/api", dependencies=[Depends(verify_csrf)])
 POLL_SECONDS = 0.25
 """How often a live curve looks for new points (the worker stores each as it arrives)."""
+QUEUED_POLL_SECONDS = 1.0
+"""How often it looks while the run waits for a worker: no points come before it starts, and in
+a full room most of the open curves are waiting."""
 KEEPALIVE_SECONDS = 15.0
 BATCHES_PER_POLL = 500
 M = TypeVar("M", bound=BaseModel)
@@ -212,11 +215,12 @@ async def run_events(request: Request, sessions: sessionmaker[Session], run_id: 
         if status in FINISHED and len(batches) < BATCHES_PER_POLL:
             yield sse("end", run)
             return
-        idle = 0.0 if batches else idle + POLL_SECONDS
+        pause = QUEUED_POLL_SECONDS if status == RunStatus.QUEUED else POLL_SECONDS
+        idle = 0.0 if batches else idle + pause
         if idle >= KEEPALIVE_SECONDS:
             idle = 0.0
             yield ": keep-alive\n\n"
-        await asyncio.sleep(POLL_SECONDS)
+        await asyncio.sleep(pause)
 
 
 def read_progress(sessions: sessionmaker[Session], run_id: int,
