@@ -240,15 +240,48 @@ def tail(path: Path, lines: int = 30) -> str:
 
 
 def stop_process_group(process: subprocess.Popen[bytes]) -> None:
-    """SIGTERM the server's process group, wait for it, then SIGKILL whatever is left."""
+    """SIGTERM the server's process group, wait for it, then SIGKILL whatever is left of it and
+    of its worker, which runs in a process group of its own."""
+    below = descendants(process.pid)
     with suppress(ProcessLookupError):
         os.killpg(process.pid, signal.SIGTERM)
     with suppress(subprocess.TimeoutExpired):
         process.wait(timeout=STOP_SECONDS)
-    # A worker child still finishing its run after the leader exited would keep the database open.
     with suppress(ProcessLookupError):
         os.killpg(process.pid, signal.SIGKILL)
     process.wait()
+    # A worker outliving a killed server still writes to the data folder about to be removed.
+    deadline = time.monotonic() + STOP_SECONDS
+    while any(map(alive, below)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    for pid in filter(alive, below):
+        with suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below ``pid``, from /proc."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with suppress(OSError, IndexError, ValueError):
+                parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+                children.setdefault(parent, []).append(int(entry.name))
+    found: list[int] = []
+    waiting = [pid]
+    while waiting:
+        below = children.get(waiting.pop(), [])
+        found += below
+        waiting += below
+    return found
+
+
+def alive(pid: int) -> bool:
+    """True while the process exists and is not a zombie."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return False
 
 
 async def simulate(base_url: str, tokens: list[str], seconds: float, log: Log) -> Tally:
