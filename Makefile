@@ -38,6 +38,7 @@ browser:
 # SASSLAB_REQUIRE_POSTGRES=1 makes a missing server an error rather than a skip.
 test: $(STAMP) sandbox browser
 	$(VENV)/bin/ruff check app worker benchmarks tests migrations
+	$(VENV)/bin/ruff format --check app worker benchmarks tests migrations
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports
 	$(VENV)/bin/sasslab warm  # sandboxed children read the compile cache, never write it

@@ -40,26 +40,57 @@ def parse_options(options: tuple[str, ...]) -> dict[str, bool]:
 @main.command()
 @click.argument("domain")
 @click.argument("condition", type=click.Choice(CONDITIONS, case_sensitive=False))
-@click.option("--agent", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="The participant's Python file.")
-@click.option("--protocol", default="test", show_default=True,
-              help="test, evaluate or evaluate-exp3.")
+@click.option(
+    "--agent",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="The participant's Python file.",
+)
+@click.option("--protocol", default="test", show_default=True, help="test, evaluate or evaluate-exp3.")
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--repetitions", type=int, help="Override the procedure's repetitions.")
 @click.option("--tile-coding", is_flag=True, help="QA with tiles(state) (Pursuit).")
 @click.option("--lam", type=float, help="Watkins Q(lambda) with this lambda (0: one-step).")
-@click.option("--option", "options", multiple=True, metavar="NAME=true|false",
-              help="A study option, e.g. bootstrap_after_goal=true (repeatable).")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the result as JSON here ('-' for stdout).")
-@click.option("--no-sandbox", is_flag=True,
-              help="Run in this process, for trusted code (default: in the sandbox).")
-def train(domain: str, condition: str, agent: Path | None, protocol: str, seed: int,
-          repetitions: int | None, tile_coding: bool, lam: float | None,
-          options: tuple[str, ...], json_path: Path | None, no_sandbox: bool) -> None:
+@click.option(
+    "--option",
+    "options",
+    multiple=True,
+    metavar="NAME=true|false",
+    help="A study option, e.g. bootstrap_after_goal=true (repeatable).",
+)
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Write the result as JSON here ('-' for stdout).",
+)
+@click.option(
+    "--no-sandbox", is_flag=True, help="Run in this process, for trusted code (default: in the sandbox)."
+)
+def train(
+    domain: str,
+    condition: str,
+    agent: Path | None,
+    protocol: str,
+    seed: int,
+    repetitions: int | None,
+    tile_coding: bool,
+    lam: float | None,
+    options: tuple[str, ...],
+    json_path: Path | None,
+    no_sandbox: bool,
+) -> None:
     """Train and test an agent by a domain's procedure, with a progress bar and a summary."""
-    request = RunRequest(domain, condition.upper(), agent.read_text() if agent else None,
-                         protocol, seed, repetitions, tile_coding, lam, parse_options(options))
+    request = RunRequest(
+        domain,
+        condition.upper(),
+        agent.read_text() if agent else None,
+        protocol,
+        seed,
+        repetitions,
+        tile_coding,
+        lam,
+        parse_options(options),
+    )
     try:
         request.check()
     except ValueError as error:
@@ -86,8 +117,7 @@ def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
         for record in stream(request, filename):
             if record["type"] == "result":
                 return record
-            progress.update(task, advance=1,
-                            score=f"{domain.score_name} {record['score']:.3f}")
+            progress.update(task, advance=1, score=f"{domain.score_name} {record['score']:.3f}")
     raise RuntimeError("the run ended without a result")
 
 
@@ -96,8 +126,13 @@ def progress_bar(request: RunRequest, where: str) -> tuple[Progress, Any]:
     domain = get_domain(request.domain)
     procedure = get_procedure(domain, request.protocol)
     total = procedure.points * (request.repetitions or procedure.repetitions)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("{task.fields[score]}"), TimeElapsedColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[score]}"),
+        TimeElapsedColumn(),
+    )
     progress = Progress(*columns, console=console)
     return progress, progress.add_task(f"{domain.id} {request.condition}{where}", total=total, score="")
 
@@ -114,8 +149,11 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
     except SandboxUnavailable as error:
         raise click.ClickException(f"{error} (or pass --no-sandbox for trusted code)") from None
     domain = get_domain(request.domain)
-    limits = limits_for(domain.id, request.protocol,
-                        request.repetitions or get_procedure(domain, request.protocol).repetitions)
+    limits = limits_for(
+        domain.id,
+        request.protocol,
+        request.repetitions or get_procedure(domain, request.protocol).repetitions,
+    )
     progress, task = progress_bar(request, " (sandboxed)")
 
     def advance(record: dict[str, Any]) -> None:
@@ -132,15 +170,25 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
 
 def failed_result(request: RunRequest, domain: DomainSpec, error: dict[str, Any] | None) -> dict[str, Any]:
     """The result record of a run the sandbox stopped."""
-    return {"type": "result", "domain": domain.id, "condition": request.condition.upper(),
-            "protocol": request.protocol, "seed": request.seed, "batches": [], "average": None,
-            "asymptotic": None, "lower_is_better": domain.lower_is_better, "error": error}
+    return {
+        "type": "result",
+        "domain": domain.id,
+        "condition": request.condition.upper(),
+        "protocol": request.protocol,
+        "seed": request.seed,
+        "batches": [],
+        "average": None,
+        "asymptotic": None,
+        "lower_is_better": domain.lower_is_better,
+        "error": error,
+    }
 
 
 def print_summary(domain: DomainSpec, result: dict[str, Any]) -> None:
     """The curve and the scores as a table."""
-    table = Table(title=f"{result['domain']} {result['condition']} ({result['protocol']}, "
-                        f"seed {result['seed']})")
+    table = Table(
+        title=f"{result['domain']} {result['condition']} ({result['protocol']}, seed {result['seed']})"
+    )
     table.add_column("games", justify="right")
     table.add_column(domain.score_name, justify="right")
     table.add_column("± s.e.", justify="right")
@@ -148,10 +196,11 @@ def print_summary(domain: DomainSpec, result: dict[str, Any]) -> None:
         table.add_row(str(batch["games"]), f"{batch['score']:.4f}", f"{batch['stderr']:.4f}")
     console.print(table)
     better = "lower is better" if domain.lower_is_better else "higher is better"
-    console.print(f"average {result['average']:.4f}  asymptotic {result['asymptotic']:.4f}  "
-                  f"({better})")
-    console.print(f"{result['env_steps']:,} environment steps, {result['q_updates']:,} weight "
-                  f"updates, {result['hook_calls']:,} hook calls, {result['seconds']:.2f} s")
+    console.print(f"average {result['average']:.4f}  asymptotic {result['asymptotic']:.4f}  ({better})")
+    console.print(
+        f"{result['env_steps']:,} environment steps, {result['q_updates']:,} weight "
+        f"updates, {result['hook_calls']:,} hook calls, {result['seconds']:.2f} s"
+    )
 
 
 def write_json(path: Path | None, payload: dict[str, Any]) -> None:
@@ -168,8 +217,9 @@ def write_json(path: Path | None, payload: dict[str, Any]) -> None:
 @main.command()
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--repetitions", default=10, show_default=True, type=int)
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=ASSETS / "baselines", show_default=True)
+@click.option(
+    "--out", type=click.Path(file_okay=False, path_type=Path), default=ASSETS / "baselines", show_default=True
+)
 def baselines(seed: int, repetitions: int, out: Path) -> None:
     """Run the Q baseline of each domain's participant test and store its curve."""
     out.mkdir(parents=True, exist_ok=True)
@@ -181,8 +231,7 @@ def baselines(seed: int, repetitions: int, out: Path) -> None:
             payload.pop(key)
         target = out / f"{domain.id}-test.json"
         target.write_text(json.dumps(payload, indent=2) + "\n")
-        console.print(f"{target}: average {payload['average']:.4f}, "
-                      f"asymptotic {payload['asymptotic']:.4f}")
+        console.print(f"{target}: average {payload['average']:.4f}, asymptotic {payload['asymptotic']:.4f}")
 
 
 @main.command()
@@ -197,22 +246,48 @@ def warm() -> None:
 @main.command()
 @click.option("--quick", is_flag=True, help="Smaller runs (a smoke test, not the figures).")
 @click.option("--evaluation", is_flag=True, help="Also time one Pursuit evaluation repetition.")
-@click.option("--sandbox", is_flag=True,
-              help="Instead: the sandbox's overhead on the participant tests (in process vs jailed).")
+@click.option(
+    "--sandbox",
+    is_flag=True,
+    help="Instead: the sandbox's overhead on the participant tests (in process vs jailed).",
+)
 @click.option("--rounds", default=5, show_default=True, help="Rounds of the sandbox benchmark.")
-@click.option("--latency", is_flag=True,
-              help="Instead: the delay from a batch's emission to its committed row.")
-@click.option("--load", is_flag=True,
-              help="Instead: autosave latency with many participants in the editor of a running platform.")
-@click.option("--participants", default=30, show_default=True, type=click.IntRange(1, 500),
-              help="With --load: simulated participants.")
-@click.option("--seconds", default=60, show_default=True, type=click.IntRange(1, 540),
-              help="With --load: how long they work in the editor (the demo's sessions last 10 min).")
-@click.option("--database-url",
-              help="With --latency or --load: the database (default: a fresh SQLite file).")
+@click.option(
+    "--latency", is_flag=True, help="Instead: the delay from a batch's emission to its committed row."
+)
+@click.option(
+    "--load",
+    is_flag=True,
+    help="Instead: autosave latency with many participants in the editor of a running platform.",
+)
+@click.option(
+    "--participants",
+    default=30,
+    show_default=True,
+    type=click.IntRange(1, 500),
+    help="With --load: simulated participants.",
+)
+@click.option(
+    "--seconds",
+    default=60,
+    show_default=True,
+    type=click.IntRange(1, 540),
+    help="With --load: how long they work in the editor (the demo's sessions last 10 min).",
+)
+@click.option("--database-url", help="With --latency or --load: the database (default: a fresh SQLite file).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
-def bench(quick: bool, evaluation: bool, sandbox: bool, rounds: int, latency: bool, load: bool,
-          participants: int, seconds: int, database_url: str | None, json_path: Path | None) -> None:
+def bench(
+    quick: bool,
+    evaluation: bool,
+    sandbox: bool,
+    rounds: int,
+    latency: bool,
+    load: bool,
+    participants: int,
+    seconds: int,
+    database_url: str | None,
+    json_path: Path | None,
+) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
     if load:
         from benchmarks.load import run_load_benchmark
@@ -269,16 +344,29 @@ def worker(concurrency: int | None, loglevel: str) -> None:
     except SandboxUnavailable as error:
         raise click.ClickException(str(error)) from None
     if jail.bwrap is None:
-        console.print(f"[bold red]WARNING: participant code will run WITHOUT a sandbox "
-                      f"({jail.description}). Every run records it.[/bold red]")
+        console.print(
+            f"[bold red]WARNING: participant code will run WITHOUT a sandbox "
+            f"({jail.description}). Every run records it.[/bold red]"
+        )
     upgrade(settings.effective_database_url)
     console.print(f"compile cache ready in {warm_all():.1f} s; sandbox: {jail.description}")
     from worker.celery_app import app as celery
 
-    celery.worker_main(["worker", f"--concurrency={concurrency or settings.worker_concurrency}",
-                        "--pool=prefork", f"--loglevel={loglevel}", "-Q", QUEUE,
-                        "-n", f"sasslab-{os.getpid()}@%h", "--without-gossip", "--without-mingle",
-                        "--without-heartbeat"])
+    celery.worker_main(
+        [
+            "worker",
+            f"--concurrency={concurrency or settings.worker_concurrency}",
+            "--pool=prefork",
+            f"--loglevel={loglevel}",
+            "-Q",
+            QUEUE,
+            "-n",
+            f"sasslab-{os.getpid()}@%h",
+            "--without-gossip",
+            "--without-mingle",
+            "--without-heartbeat",
+        ]
+    )
 
 
 def add_platform_commands() -> None:

@@ -39,8 +39,13 @@ def sender() -> Celery:
 
 def send(job: Job) -> None:
     """Send a job now."""
-    sender().send_task(job.name, kwargs=job.kwargs, soft_time_limit=job.soft_time_limit,
-                       time_limit=job.time_limit, **job.options)
+    sender().send_task(
+        job.name,
+        kwargs=job.kwargs,
+        soft_time_limit=job.soft_time_limit,
+        time_limit=job.time_limit,
+        **job.options,
+    )
 
 
 def enqueue_after_commit(db: Session, job: Job) -> None:

@@ -33,8 +33,9 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 COOKIE_DAYS = 60
 
 
-def create_app(settings: Settings | None = None, sessions: sessionmaker[Session] | None = None,
-               scheduler: bool = True) -> FastAPI:
+def create_app(
+    settings: Settings | None = None, sessions: sessionmaker[Session] | None = None, scheduler: bool = True
+) -> FastAPI:
     """The app on ``settings`` (the environment's by default); ``scheduler`` runs the deadline sweep."""
     settings = settings or get_settings()
     sessions = sessions or make_session_factory(make_engine(settings.effective_database_url))
@@ -42,8 +43,14 @@ def create_app(settings: Settings | None = None, sessions: sessionmaker[Session]
     app.state.settings = settings
     app.state.sessions = sessions
     app.state.limiters = {}
-    app.add_middleware(SessionMiddleware, secret_key=secret_key(settings), session_cookie="sasslab",
-                       max_age=COOKIE_DAYS * 86400, same_site="lax", https_only=settings.secure_cookies)
+    app.add_middleware(
+        SessionMiddleware,
+        secret_key=secret_key(settings),
+        session_cookie="sasslab",
+        max_age=COOKIE_DAYS * 86400,
+        same_site="lax",
+        https_only=settings.secure_cookies,
+    )
     mount_static(app)
     for router in (participation_router, editor_router, researchers_router):
         app.include_router(router)
@@ -60,8 +67,9 @@ def mount_static(app: FastAPI) -> None:
 
     @app.get("/static/vendor/plotly.min.js", include_in_schema=False)
     def plotly_js() -> FileResponse:
-        return FileResponse(PLOTLY_JS, media_type="text/javascript",
-                            headers={"Cache-Control": "public, max-age=86400"})
+        return FileResponse(
+            PLOTLY_JS, media_type="text/javascript", headers={"Cache-Control": "public, max-age=86400"}
+        )
 
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
@@ -72,8 +80,10 @@ def add_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(NotSignedIn)
     async def not_signed_in(request: Request, error: NotSignedIn) -> Response:
         if wants_json(request):
-            return JSONResponse({"detail": "You are not signed in; open your personal link again.",
-                                 "redirect": error.login}, status_code=401)
+            return JSONResponse(
+                {"detail": "You are not signed in; open your personal link again.", "redirect": error.login},
+                status_code=401,
+            )
         return RedirectResponse(error.login, status_code=303)
 
     @app.exception_handler(Conflict)
@@ -85,16 +95,24 @@ def add_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(TooMany)
     async def too_many(request: Request, error: TooMany) -> Response:
         retry = max(1, round(error.retry_after))
-        return JSONResponse({"detail": error.message, "retry_after": retry}, status_code=429,
-                            headers={"Retry-After": str(retry)})
+        return JSONResponse(
+            {"detail": error.message, "retry_after": retry},
+            status_code=429,
+            headers={"Retry-After": str(retry)},
+        )
 
     @app.exception_handler(HTTPException)
     async def http_error(request: Request, error: HTTPException) -> Response:
         if wants_json(request):
-            return JSONResponse({"detail": error.detail}, status_code=error.status_code,
-                                headers=error.headers)
-        return render(request, "error.html", {"status": error.status_code, "detail": error.detail},
-                      status_code=error.status_code)
+            return JSONResponse(
+                {"detail": error.detail}, status_code=error.status_code, headers=error.headers
+            )
+        return render(
+            request,
+            "error.html",
+            {"status": error.status_code, "detail": error.detail},
+            status_code=error.status_code,
+        )
 
 
 def wants_json(request: Request) -> bool:

@@ -56,8 +56,10 @@ def print_welcome(welcome: Welcome) -> None:
     """The address, the researcher's login and the demo participants' links."""
     say = functools.partial(console.print, soft_wrap=True)  # links and passwords stay whole
     say(f"\n[bold]sasslab is running at {welcome.url}[/bold]")
-    say(f"Researchers: {welcome.url}/researcher/login  "
-        f"user [bold]{welcome.username}[/bold]  password [bold]{welcome.password}[/bold]")
+    say(
+        f"Researchers: {welcome.url}/researcher/login  "
+        f"user [bold]{welcome.username}[/bold]  password [bold]{welcome.password}[/bold]"
+    )
     say("Demo participants (open each in its own browser or private window):")
     for link, code in zip(welcome.participant_links, welcome.participant_codes, strict=True):
         say(f"  {link}   code {code}")
@@ -116,9 +118,15 @@ def participants_add(slug: str, count: int, as_json: bool) -> None:
             version = enrolled_version(db, slug)
         except ValueError as error:
             raise click.ClickException(str(error)) from None
-        rows = [{"code": e.participant.code, "link": participant_link(settings, e.token),
-                 "group": e.participant.group_key, "order": e.participant.condition_order}
-                for e in enrol(db, version, count)]
+        rows = [
+            {
+                "code": e.participant.code,
+                "link": participant_link(settings, e.token),
+                "group": e.participant.group_key,
+                "order": e.participant.condition_order,
+            }
+            for e in enrol(db, version, count)
+        ]
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
@@ -135,8 +143,9 @@ def researcher() -> None:
 
 @researcher.command("add")
 @click.argument("username")
-@click.option("--role", type=click.Choice([r.value for r in Role]), default=Role.RESEARCHER.value,
-              show_default=True)
+@click.option(
+    "--role", type=click.Choice([r.value for r in Role]), default=Role.RESEARCHER.value, show_default=True
+)
 @click.password_option()
 def researcher_add(username: str, role: str, password: str) -> None:
     """Create a researcher account."""

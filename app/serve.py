@@ -96,9 +96,17 @@ def start_worker(concurrency: int) -> subprocess.Popen[bytes]:
     It runs at a lower CPU priority: on one host, a roomful of participants' runs would
     otherwise slow every page and autosave (dedicated worker hosts run at the usual one).
     """
-    command = ["nice", "-n", str(WORKER_NICENESS), sys.executable, "-c",
-               "from app.cli import main; main()", "worker", f"--concurrency={concurrency}",
-               "--loglevel=warning"]
+    command = [
+        "nice",
+        "-n",
+        str(WORKER_NICENESS),
+        sys.executable,
+        "-c",
+        "from app.cli import main; main()",
+        "worker",
+        f"--concurrency={concurrency}",
+        "--loglevel=warning",
+    ]
     return subprocess.Popen(command, start_new_session=True, preexec_fn=die_with_parent)
 
 

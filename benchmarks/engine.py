@@ -65,8 +65,14 @@ def similar(state, action):
 Log = Callable[..., None]
 
 
-def timed_run(domain: DomainSpec, condition: str, source: str | None,
-              procedure: Procedure, seed: int = 0, precompile: bool = False) -> RunResult:
+def timed_run(
+    domain: DomainSpec,
+    condition: str,
+    source: str | None,
+    procedure: Procedure,
+    seed: int = 0,
+    precompile: bool = False,
+) -> RunResult:
     """One repetition of a procedure with an inline participant file.
 
     The participant's functions are compiled inside the timed run (a participant waits
@@ -98,20 +104,33 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
     q = timed_run(domain, "Q", None, procedure)
     qs = timed_run(domain, "QS", SOCCER_SIMILAR, procedure)
     training = Procedure("cost", 2000 if not quick else 200, procedure.batch_games, 0)
-    qs_cost = cost_ratio(timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
-                         timed_run(domain, "Q", None, training))
+    qs_cost = cost_ratio(
+        timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
+        timed_run(domain, "Q", None, training),
+    )
     budget = 3.0 if quick else 10.0
-    ref = reference.soccer_test(seed=0, train_games=procedure.train_games,
-                                batch=procedure.batch_games, test_games=procedure.test_games,
-                                max_seconds=budget)
+    ref = reference.soccer_test(
+        seed=0,
+        train_games=procedure.train_games,
+        batch=procedure.batch_games,
+        test_games=procedure.test_games,
+        max_seconds=budget,
+    )
     ref_rate = ref["env_steps"] / ref["seconds"]
-    figures = {"q_seconds": q.seconds, "q_steps_per_s": rate(q), "qs_seconds": qs.seconds,
-               "qs_training_cost_per_step_vs_q": qs_cost, "reference_steps_per_s": ref_rate,
-               "speedup_vs_reference": rate(q) / ref_rate}
-    log(f"soccer test: Q {q.seconds:.2f} s ({rate(q) / 1e6:.1f} M steps/s), QS (~10 pairs) "
+    figures = {
+        "q_seconds": q.seconds,
+        "q_steps_per_s": rate(q),
+        "qs_seconds": qs.seconds,
+        "qs_training_cost_per_step_vs_q": qs_cost,
+        "reference_steps_per_s": ref_rate,
+        "speedup_vs_reference": rate(q) / ref_rate,
+    }
+    log(
+        f"soccer test: Q {q.seconds:.2f} s ({rate(q) / 1e6:.1f} M steps/s), QS (~10 pairs) "
         f"{qs.seconds:.2f} s with its compilation, training cost per step x{qs_cost:.2f} "
         f"of Q; pure Python {ref_rate / 1e6:.2f} M steps/s: "
-        f"x{figures['speedup_vs_reference']:.0f}")
+        f"x{figures['speedup_vs_reference']:.0f}"
+    )
     return figures
 
 
@@ -130,24 +149,33 @@ def pursuit_figures(quick: bool, log: Log) -> dict[str, Any]:
     q_study = timed_run(domain, "Q", None, study)
     qs_study = timed_run(domain, "QS", PURSUIT_SIMILAR, study)
     qs_test = timed_run(domain, "QS", PURSUIT_SIMILAR, procedure)
-    ref = reference.pursuit_test(seed=0, games=procedure.train_games,
-                                 max_seconds=3.0 if quick else 10.0)
+    ref = reference.pursuit_test(seed=0, games=procedure.train_games, max_seconds=3.0 if quick else 10.0)
     ref_rate = ref["env_steps"] / ref["seconds"]
     qs_cost = cost_ratio(qs_short, q_short)
-    figures = {"q_seconds": q.seconds, "q_env_steps": q.env_steps, "q_steps_per_s": rate(q),
-               "qr_seconds": qr.seconds, "qr_env_steps": qr.env_steps,
-               "qr_hook_calls": qr.hook_calls, "qs_cost_per_step_vs_q": qs_cost,
-               "q_10000_games_seconds": q_study.seconds,
-               "qs_10000_games_seconds": qs_study.seconds, "qs_test_seconds": qs_test.seconds,
-               "qs_pairs_per_step": qs_short.q_updates / max(qs_short.env_steps, 1) / 2,
-               "reference_steps_per_s": ref_rate, "speedup_vs_reference": rate(q) / ref_rate}
-    log(f"pursuit test: Q {q.seconds:.1f} s for {q.env_steps / 1e6:.1f} M iterations "
+    figures = {
+        "q_seconds": q.seconds,
+        "q_env_steps": q.env_steps,
+        "q_steps_per_s": rate(q),
+        "qr_seconds": qr.seconds,
+        "qr_env_steps": qr.env_steps,
+        "qr_hook_calls": qr.hook_calls,
+        "qs_cost_per_step_vs_q": qs_cost,
+        "q_10000_games_seconds": q_study.seconds,
+        "qs_10000_games_seconds": qs_study.seconds,
+        "qs_test_seconds": qs_test.seconds,
+        "qs_pairs_per_step": qs_short.q_updates / max(qs_short.env_steps, 1) / 2,
+        "reference_steps_per_s": ref_rate,
+        "speedup_vs_reference": rate(q) / ref_rate,
+    }
+    log(
+        f"pursuit test: Q {q.seconds:.1f} s for {q.env_steps / 1e6:.1f} M iterations "
         f"({rate(q) / 1e6:.2f} M/s); QR toward prey {qr.seconds:.2f} s "
         f"({qr.env_steps / 1e6:.2f} M iterations, {qr.hook_calls:,} hook calls); "
         f"QS/Q cost per step x{qs_cost:.2f}; 10,000 games Q {q_study.seconds:.2f} s, QS "
         f"{qs_study.seconds:.2f} s; QS participant test {qs_test.seconds:.2f} s; "
         f"pure Python {ref_rate / 1e3:.0f} k/s: "
-        f"x{figures['speedup_vs_reference']:.0f}")
+        f"x{figures['speedup_vs_reference']:.0f}"
+    )
     return figures
 
 
@@ -176,12 +204,15 @@ print(json.dumps({"import_s": imported - started, "first_game_s": first - import
 def fresh_process_figures(quick: bool, log: Log) -> dict[str, Any]:
     """Compile wait of the first game in a new process, and the peak memory of a Pursuit run."""
     games = "500" if quick else "5000"
-    out = subprocess.run([sys.executable, "-c", FRESH_PROCESS, games], check=True,
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-c", FRESH_PROCESS, games], check=True, capture_output=True, text=True
+    )
     figures: dict[str, Any] = json.loads(out.stdout)
-    log(f"fresh process: import {figures['import_s']:.2f} s, first game (cache load) "
+    log(
+        f"fresh process: import {figures['import_s']:.2f} s, first game (cache load) "
         f"{figures['first_game_s']:.2f} s, peak memory of a Pursuit run "
-        f"{figures['peak_mb']:.0f} MB")
+        f"{figures['peak_mb']:.0f} MB"
+    )
     return figures
 
 
@@ -189,14 +220,19 @@ def evaluation_figures(log: Log) -> dict[str, Any]:
     """One repetition of the Pursuit final evaluation (200,000 games, 20 greedy tests)."""
     domain = get_domain("pursuit")
     result = timed_run(domain, "Q", None, get_procedure(domain, "evaluate"))
-    log(f"pursuit evaluation, one repetition: {result.seconds:.0f} s, average "
-        f"{result.average:.1f}, asymptotic {result.asymptotic:.1f}")
-    return {"seconds": result.seconds, "average": result.average,
-            "asymptotic": result.asymptotic, "env_steps": result.env_steps}
+    log(
+        f"pursuit evaluation, one repetition: {result.seconds:.0f} s, average "
+        f"{result.average:.1f}, asymptotic {result.asymptotic:.1f}"
+    )
+    return {
+        "seconds": result.seconds,
+        "average": result.average,
+        "asymptotic": result.asymptotic,
+        "env_steps": result.env_steps,
+    }
 
 
-def run_benchmarks(quick: bool = False, evaluation: bool = False,
-                   log: Log = print) -> dict[str, Any]:
+def run_benchmarks(quick: bool = False, evaluation: bool = False, log: Log = print) -> dict[str, Any]:
     """Every figure of the README's benchmark table."""
     started = time.perf_counter()
     figures: dict[str, Any] = {

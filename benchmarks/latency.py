@@ -55,7 +55,15 @@ def run_latency_benchmark(database_url: str | None = None, log: Log = print) -> 
             delays = sorted((b.stored_at - b.emitted_at).total_seconds() for b in batches)
         runner.forget_connections()
     median, p95 = statistics.median(delays), delays[int(0.95 * len(delays))]
-    log(f"{len(delays)} batches on {url.split(':', 1)[0]} ({outcome}): median {median * 1000:.1f} ms, "
-        f"p95 {p95 * 1000:.1f} ms, max {delays[-1] * 1000:.1f} ms from the child's line to the committed row")
-    return {"database": url.split(":", 1)[0], "outcome": outcome, "batches": len(delays),
-            "median_seconds": median, "p95_seconds": p95, "max_seconds": delays[-1]}
+    log(
+        f"{len(delays)} batches on {url.split(':', 1)[0]} ({outcome}): median {median * 1000:.1f} ms, "
+        f"p95 {p95 * 1000:.1f} ms, max {delays[-1] * 1000:.1f} ms from the child's line to the committed row"
+    )
+    return {
+        "database": url.split(":", 1)[0],
+        "outcome": outcome,
+        "batches": len(delays),
+        "median_seconds": median,
+        "p95_seconds": p95,
+        "max_seconds": delays[-1],
+    }

@@ -91,13 +91,17 @@ class Participant:
         return {"source": f"{self.template}\n# edit {self.seq}\n", "seq": self.seq}
 
 
-def run_load_benchmark(participants: int = 30, seconds: int = 60, database_url: str | None = None,
-                       log: Log = console.print) -> dict[str, Any]:
+def run_load_benchmark(
+    participants: int = 30, seconds: int = 60, database_url: str | None = None, log: Log = console.print
+) -> dict[str, Any]:
     """Start the platform on a fresh database, load it with participants, report the figures."""
     if not 1 <= seconds <= MAX_SECONDS:
         raise ValueError(f"--seconds must be between 1 and {MAX_SECONDS} (the demo's time limit)")
-    with exit_on_sigterm(), tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder, \
-            scratch_database(database_url, Path(folder)) as url:
+    with (
+        exit_on_sigterm(),
+        tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder,
+        scratch_database(database_url, Path(folder)) as url,
+    ):
         port = free_port()
         env = platform_environment(Path(folder), url if database_url else None, port)
         tokens = prepare_participants(env, participants)
@@ -151,8 +155,14 @@ def platform_environment(folder: Path, database_url: str | None, port: int) -> d
     env = {key: value for key, value in os.environ.items() if key not in ("DATABASE_URL", "REDIS_URL")}
     # The embedded broker, as `sasslab serve` runs by default; a REDIS_URL in the caller's
     # environment would send the runs to some other worker.
-    env.update({"SASSLAB_DATA_DIR": str(folder / "data"), "SASSLAB_BASE_URL": f"http://127.0.0.1:{port}",
-                "RUNS_PER_MINUTE": "1000", "SAVES_PER_MINUTE": "10000"})
+    env.update(
+        {
+            "SASSLAB_DATA_DIR": str(folder / "data"),
+            "SASSLAB_BASE_URL": f"http://127.0.0.1:{port}",
+            "RUNS_PER_MINUTE": "1000",
+            "SAVES_PER_MINUTE": "10000",
+        }
+    )
     if database_url is not None:
         env["DATABASE_URL"] = database_url
     return env
@@ -197,15 +207,26 @@ def exit_now(signum: int, _frame: Any) -> None:
 @contextmanager
 def running_platform(env: dict[str, str], port: int, log_path: Path, log: Log) -> Iterator[None]:
     """`sasslab serve` on ``port`` until the block ends, however it ends."""
-    command = [sys.executable, "-c", "from app.cli import main; main()", "serve",
-               "--host", "127.0.0.1", "--port", str(port), "--concurrency", "2"]
+    command = [
+        sys.executable,
+        "-c",
+        "from app.cli import main; main()",
+        "serve",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+        "--concurrency",
+        "2",
+    ]
     log(f"starting sasslab serve on port {port} (log: {log_path})")
     started = time.monotonic()
     with log_path.open("wb") as output:
         # Its own process group: Ctrl+C reaches only this process, which then stops the web
         # app, the worker and the worker's children together.
-        process = subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT,
-                                   start_new_session=True)
+        process = subprocess.Popen(
+            command, env=env, stdout=output, stderr=subprocess.STDOUT, start_new_session=True
+        )
         try:
             wait_until_ready(process, env["SASSLAB_BASE_URL"], log_path)
             log(f"platform ready in {time.monotonic() - started:.1f} s")
@@ -313,8 +334,9 @@ async def enter_editor(client: httpx.AsyncClient, token: str) -> Participant:
     return Participant(client, csrf_of(page), json.loads(data.group(1))["source"])
 
 
-async def submit_form(client: httpx.AsyncClient, page: httpx.Response, path: str,
-                      fields: dict[str, str]) -> httpx.Response:
+async def submit_form(
+    client: httpx.AsyncClient, page: httpx.Response, path: str, fields: dict[str, str]
+) -> httpx.Response:
     """Post a page's form with the CSRF token it carries; the page the server sends back."""
     if page.url.path != path:
         raise RuntimeError(f"a participant expected {path} but is on {page.url.path} ({page.status_code})")
@@ -376,8 +398,9 @@ async def test_runs(editor: Participant, tally: Tally, until: float) -> None:
         task.add_done_callback(editor.following.discard)
 
 
-async def post_json(editor: Participant, path: str, body: dict[str, Any], tally: Tally,
-                    name: str) -> dict[str, Any] | None:
+async def post_json(
+    editor: Participant, path: str, body: dict[str, Any], tally: Tally, name: str
+) -> dict[str, Any] | None:
     """POST with the CSRF header; the JSON answer, or None after counting the error."""
     try:
         response = await editor.client.post(path, json=body, headers={"X-CSRF-Token": editor.csrf})
@@ -438,13 +461,23 @@ def summary(tally: Tally, participants: int, seconds: int, database: str) -> dic
     """The figures as plain data."""
     p95 = percentile(tally.save_ms, 95)
     return {
-        "participants": participants, "seconds": seconds, "cores": os.cpu_count(), "database": database,
+        "participants": participants,
+        "seconds": seconds,
+        "cores": os.cpu_count(),
+        "database": database,
         "autosaves": tally.saves,
-        "autosave_ms": {"p50": percentile(tally.save_ms, 50), "p95": p95,
-                        "p99": percentile(tally.save_ms, 99), "max": max(tally.save_ms, default=None)},
-        "errors": dict(tally.errors), "runs_started": tally.runs_started,
-        "runs_finished": sum(tally.outcomes.values()), "run_outcomes": dict(tally.outcomes),
-        "run_start_p95_ms": percentile(tally.run_start_ms, 95), "points": tally.points,
+        "autosave_ms": {
+            "p50": percentile(tally.save_ms, 50),
+            "p95": p95,
+            "p99": percentile(tally.save_ms, 99),
+            "max": max(tally.save_ms, default=None),
+        },
+        "errors": dict(tally.errors),
+        "runs_started": tally.runs_started,
+        "runs_finished": sum(tally.outcomes.values()),
+        "run_outcomes": dict(tally.outcomes),
+        "run_start_p95_ms": percentile(tally.run_start_ms, 95),
+        "points": tally.points,
         "target_p95_ms": TARGET_P95_MS,
         "target_met": p95 is not None and p95 < TARGET_P95_MS and not tally.errors,
     }
@@ -458,17 +491,26 @@ def milliseconds(value: float | None) -> str:
 def figures_table(figures: dict[str, Any]) -> Table:
     """The figures as a table for the terminal."""
     saves = figures["autosave_ms"]
-    table = Table("figure", "value", title=f"{figures['participants']} participants, {figures['seconds']} s, "
-                  f"{figures['database']}, {figures['cores']} cores, load {figures['load_average']}")
-    rows = [("autosaves", str(figures["autosaves"])),
-            *((f"autosave {name}", milliseconds(saves[name])) for name in ("p50", "p95", "p99", "max")),
-            ("errors", ", ".join(f"{k}: {v}" for k, v in figures["errors"].items()) or "0"),
-            ("runs started", str(figures["runs_started"])),
-            ("runs finished", f"{figures['runs_finished']} "
-                              f"({', '.join(f'{k} {v}' for k, v in figures['run_outcomes'].items())})"),
-            ("run start p95", milliseconds(figures["run_start_p95_ms"])),
-            ("live points received", str(figures["points"])),
-            ("autosave p95 < 100 ms, no errors", "yes" if figures["target_met"] else "NO")]
+    table = Table(
+        "figure",
+        "value",
+        title=f"{figures['participants']} participants, {figures['seconds']} s, "
+        f"{figures['database']}, {figures['cores']} cores, load {figures['load_average']}",
+    )
+    rows = [
+        ("autosaves", str(figures["autosaves"])),
+        *((f"autosave {name}", milliseconds(saves[name])) for name in ("p50", "p95", "p99", "max")),
+        ("errors", ", ".join(f"{k}: {v}" for k, v in figures["errors"].items()) or "0"),
+        ("runs started", str(figures["runs_started"])),
+        (
+            "runs finished",
+            f"{figures['runs_finished']} "
+            f"({', '.join(f'{k} {v}' for k, v in figures['run_outcomes'].items())})",
+        ),
+        ("run start p95", milliseconds(figures["run_start_p95_ms"])),
+        ("live points received", str(figures["points"])),
+        ("autosave p95 < 100 ms, no errors", "yes" if figures["target_met"] else "NO"),
+    ]
     for row in rows:
         table.add_row(*row)
     return table

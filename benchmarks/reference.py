@@ -170,9 +170,7 @@ def soccer_update(
             q_add(q, other_state, other_action, SOCCER_ALPHA * sigma * delta)
 
 
-def soccer_game(
-    q: SoccerQ, rng: random.Random, learn: bool, similar: Similar | None
-) -> tuple[float, int]:
+def soccer_game(q: SoccerQ, rng: random.Random, learn: bool, similar: Similar | None) -> tuple[float, int]:
     """Play one game; return (learner's outcome +1/-1/0, joint moves played)."""
     positions, ball = soccer_reset(rng)
     epsilon = SOCCER_EPSILON if learn else 0.0
@@ -229,8 +227,7 @@ def soccer_test(
                 break
         batches.append(winning_ratio(wins, losses))
     seconds = time.perf_counter() - start
-    return {"env_steps": steps, "batches": batches, "seconds": seconds, "games": played,
-            "test_games": tested}
+    return {"env_steps": steps, "batches": batches, "seconds": seconds, "games": played, "test_games": tested}
 
 
 # --------------------------------------------------------------------------------------------
@@ -378,21 +375,21 @@ def pursuit_test(
 def main(argv: list[str] | None = None) -> None:
     """Print the steps per second of the reference procedures."""
     parser = argparse.ArgumentParser(description="Pure-Python reference benchmark.")
-    parser.add_argument("domain", nargs="?", choices=["soccer", "pursuit", "both"],
-                        default="both")
+    parser.add_argument("domain", nargs="?", choices=["soccer", "pursuit", "both"], default="both")
     parser.add_argument("--seconds", type=float, default=10.0, help="time budget per domain")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     if args.domain in ("soccer", "both"):
         soccer = soccer_test(seed=args.seed, max_seconds=args.seconds)
         rate = soccer["env_steps"] / soccer["seconds"]
-        print(f"soccer:  {rate:,.0f} steps/s ({soccer['env_steps']:,} steps, "
-              f"{soccer['games']} training + {soccer['test_games']} test games)")
+        print(
+            f"soccer:  {rate:,.0f} steps/s ({soccer['env_steps']:,} steps, "
+            f"{soccer['games']} training + {soccer['test_games']} test games)"
+        )
     if args.domain in ("pursuit", "both"):
         pursuit = pursuit_test(seed=args.seed, max_seconds=args.seconds)
         rate = pursuit["env_steps"] / pursuit["seconds"]
-        print(f"pursuit: {rate:,.0f} steps/s ({pursuit['env_steps']:,} steps, "
-              f"{pursuit['games']} games)")
+        print(f"pursuit: {rate:,.0f} steps/s ({pursuit['env_steps']:,} steps, {pursuit['games']} games)")
 
 
 if __name__ == "__main__":

@@ -28,10 +28,12 @@ REFERENCE = Path(__file__).resolve().parents[1] / "study_assets" / "reference"
 CASES = {
     "soccer Q": RunRequest("soccer-v1", "Q"),
     "soccer QS (reference, compiled)": RunRequest(
-        "soccer-v1", "QS", (REFERENCE / "soccer" / "qs_shift_mirror.py").read_text()),
+        "soccer-v1", "QS", (REFERENCE / "soccer" / "qs_shift_mirror.py").read_text()
+    ),
     "pursuit Q": RunRequest("pursuit-v1", "Q"),
     "pursuit QR (toward the prey)": RunRequest(
-        "pursuit-v1", "QR", (REFERENCE / "pursuit" / "qr_toward_prey.py").read_text()),
+        "pursuit-v1", "QR", (REFERENCE / "pursuit" / "qr_toward_prey.py").read_text()
+    ),
 }
 
 
@@ -84,8 +86,9 @@ def measure(request: RunRequest, jail: Jail, rounds: int) -> dict[str, float]:
         for name, way in ways.items():
             timings[name].append(way())
     figures = {name: statistics.median(wall for wall, _ in values) for name, values in timings.items()}
-    around = {name: statistics.median(wall - engine for wall, engine in values)
-              for name, values in timings.items()}
+    around = {
+        name: statistics.median(wall - engine for wall, engine in values) for name, values in timings.items()
+    }
     engine = {name: statistics.median(e for _, e in values) for name, values in timings.items()}
     figures["overhead"] = figures["sandboxed_spare"] - figures["in_process"]
     figures["overhead_cold"] = figures["sandboxed"] - figures["in_process"]
@@ -104,11 +107,13 @@ def run_sandbox_benchmarks(rounds: int = 5, log: Log = print) -> dict[str, Any]:
     for name, request in CASES.items():
         medians = measure(request, jail, rounds)
         figures[name] = medians
-        log(f"{name}: in process {medians['in_process']:.2f} s; sandboxed as a worker runs it "
+        log(
+            f"{name}: in process {medians['in_process']:.2f} s; sandboxed as a worker runs it "
             f"(spare child) {medians['sandboxed_spare']:.2f} s ({medians['overhead']:+.2f} s), of which "
             f"the sandbox's own part {medians['fixed_overhead']:+.2f} s, engine speed in the jail "
             f"{medians['engine_speed_in_jail']:.2f}x; cold sandboxed child {medians['sandboxed']:.2f} s "
             f"({medians['overhead_cold']:+.2f} s, own part {medians['fixed_overhead_cold']:+.2f} s); "
             f"cold plain child {medians['plain_child']:.2f} s "
-            f"(the jail itself {medians['jail_only']:+.2f} s)")
+            f"(the jail itself {medians['jail_only']:+.2f} s)"
+        )
     return figures

@@ -16,8 +16,20 @@ def test_train_writes_the_documented_json(tmp_path):
     result = run("train", "soccer-v1", "Q", "--seed", "3", "--json", str(out))
     assert result.exit_code == 0
     data = json.loads(out.read_text())
-    for key in ("domain", "condition", "protocol", "seed", "batches", "average", "asymptotic",
-                "lower_is_better", "env_steps", "q_updates", "seconds", "error"):
+    for key in (
+        "domain",
+        "condition",
+        "protocol",
+        "seed",
+        "batches",
+        "average",
+        "asymptotic",
+        "lower_is_better",
+        "env_steps",
+        "q_updates",
+        "seconds",
+        "error",
+    ):
         assert key in data
     assert data["domain"] == "soccer-v1" and data["seed"] == 3 and data["error"] is None
     assert [b["games"] for b in data["batches"]] == list(range(50, 1001, 50))
@@ -60,8 +72,9 @@ def test_train_in_the_sandbox_and_in_process_give_the_same_run(tmp_path):
 
 def test_train_reports_a_limit_the_sandbox_enforced(tmp_path):
     agent = tmp_path / "agent.py"
-    agent.write_text("import os\n\ndef shaping(state, action, next_state):\n    os.system('true')\n"
-                     "    return 0.0\n")
+    agent.write_text(
+        "import os\n\ndef shaping(state, action, next_state):\n    os.system('true')\n    return 0.0\n"
+    )
     out = tmp_path / "run.json"
     result = run("train", "soccer", "QR", "--agent", str(agent), "--json", str(out))
     assert result.exit_code == 1

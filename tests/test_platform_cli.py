@@ -43,8 +43,12 @@ def count(url: str, model: type) -> int:
 
 def test_a_bad_study_file_is_refused_with_every_problem(data: str, tmp_path: Path) -> None:
     broken = tmp_path / "broken.toml"
-    broken.write_text((STUDIES_DIR / "demo.toml").read_text().replace('"soccer-v1"', '"socer-v1"')
-                      .replace('conditions = ["QS", "QA"]', 'conditions = ["QS", "QX"]'))
+    broken.write_text(
+        (STUDIES_DIR / "demo.toml")
+        .read_text()
+        .replace('"soccer-v1"', '"socer-v1"')
+        .replace('conditions = ["QS", "QA"]', 'conditions = ["QS", "QX"]')
+    )
     for command in ("check", "load"):
         result = sasslab("study", command, str(broken))
         assert result.exit_code == 1

@@ -26,8 +26,14 @@ CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
 
 def web_settings(data_dir: str, **fields: Any) -> Settings:
     """Settings for an app under test: its own data folder and a fixed secret."""
-    return Settings.model_validate({"SASSLAB_DATA_DIR": data_dir, "SASSLAB_SECRET_KEY": "test-secret-key",
-                                    "SASSLAB_BASE_URL": "http://testserver", **fields})
+    return Settings.model_validate(
+        {
+            "SASSLAB_DATA_DIR": data_dir,
+            "SASSLAB_SECRET_KEY": "test-secret-key",
+            "SASSLAB_BASE_URL": "http://testserver",
+            **fields,
+        }
+    )
 
 
 def make_app(settings: Settings, sessions: sessionmaker[Session]) -> FastAPI:
@@ -106,8 +112,9 @@ class Bot:
         import json as json_module
 
         assert self.page is not None
-        found = re.search(r'<script id="editor-data" type="application/json">(.*?)</script>',
-                          self.page.text, re.S)
+        found = re.search(
+            r'<script id="editor-data" type="application/json">(.*?)</script>', self.page.text, re.S
+        )
         assert found, "the editor page has no data"
         data: dict[str, Any] = json_module.loads(found.group(1))
         return data

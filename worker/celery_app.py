@@ -56,5 +56,6 @@ def _sweep_forever() -> None:
             log.exception("sweep failed")
             continue
         if requeued or resent:
-            log.warning("sweep: runs %s queued again after their worker stopped; %s sent again",
-                        requeued, resent)
+            log.warning(
+                "sweep: runs %s queued again after their worker stopped; %s sent again", requeued, resent
+            )

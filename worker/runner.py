@@ -75,15 +75,19 @@ def execute_run(run_id: int, settings: Settings | None = None) -> str:
     """Run ``run_id`` to its end if this worker can claim it; what happened, for the log."""
     settings = settings or get_settings()
     with transaction() as db:
-        claim = service.claim_run(db, run_id, worker_name(), settings.stale_after_seconds,
-                                  settings.max_attempts, worker_alive)
+        claim = service.claim_run(
+            db, run_id, worker_name(), settings.stale_after_seconds, settings.max_attempts, worker_alive
+        )
     if claim is None:
         return "skipped: finished, cancelled or running elsewhere"
     try:
         ending = ending_of(supervise(claim), jail().description)
     except SoftTimeLimitExceeded:
-        ending = Ending(RunStatus.FAILED, error=limit_error("time_limit", "the run took too long"),
-                        detail="stopped at the Celery task's soft time limit")
+        ending = Ending(
+            RunStatus.FAILED,
+            error=limit_error("time_limit", "the run took too long"),
+            detail="stopped at the Celery task's soft time limit",
+        )
     except Exception:
         ending = Ending(RunStatus.FAILED, error=internal_error(), detail=traceback.format_exc())
     with transaction() as db:
@@ -106,8 +110,9 @@ def supervise(claim: Claim) -> Outcome:
     store = BatchStore(claim)
     spare = _spare.pop() if _spare else None
     try:
-        return run_sandboxed(jail(), claim.request, limits, on_batches=store.add,
-                             should_cancel=store.should_stop, child=spare)
+        return run_sandboxed(
+            jail(), claim.request, limits, on_batches=store.add, should_cancel=store.should_stop, child=spare
+        )
     finally:
         keep_spare(limits.tmp_mb)
 
@@ -160,9 +165,11 @@ def ending_of(outcome: Outcome, sandbox: str) -> Ending:
         result.pop("type", None)
         result.pop("error", None)
         result["output"] = outcome.output
-        result["usage"] = {"cpu_seconds": round(outcome.cpu_seconds, 3),
-                           "wall_seconds": round(outcome.wall_seconds, 3),
-                           "max_rss_mb": round(outcome.max_rss_mb, 1)}
+        result["usage"] = {
+            "cpu_seconds": round(outcome.cpu_seconds, 3),
+            "wall_seconds": round(outcome.wall_seconds, 3),
+            "max_rss_mb": round(outcome.max_rss_mb, 1),
+        }
     return Ending(RunStatus(outcome.status), result, outcome.error, outcome.detail, sandbox)
 
 
@@ -188,4 +195,3 @@ def forget_connections() -> None:
         engine = sessions().kw["bind"]
         engine.dispose(close=False)
     sessions.cache_clear()
-

@@ -23,14 +23,22 @@ sweep finds a dead worker's runs long before (``stale_after_seconds``)."""
 def broker_options(settings: Settings) -> dict[str, Any]:
     """The broker's URL and transport options."""
     if settings.redis_url:
-        return {"broker_url": settings.redis_url,
-                "broker_transport_options": {"visibility_timeout": VISIBILITY_TIMEOUT}}
+        return {
+            "broker_url": settings.redis_url,
+            "broker_transport_options": {"visibility_timeout": VISIBILITY_TIMEOUT},
+        }
     messages = embedded_broker_folder(settings.broker_dir, "messages")
     control = embedded_broker_folder(settings.broker_dir, "control")
-    return {"broker_url": "filesystem://",
-            "broker_transport_options": {"data_folder_in": str(messages), "data_folder_out": str(messages),
-                                         "control_folder": str(control), "store_processed": False,
-                                         "polling_interval": 0.1}}
+    return {
+        "broker_url": "filesystem://",
+        "broker_transport_options": {
+            "data_folder_in": str(messages),
+            "data_folder_out": str(messages),
+            "control_folder": str(control),
+            "store_processed": False,
+            "polling_interval": 0.1,
+        },
+    }
 
 
 def embedded_broker_folder(base: Path, name: str) -> Path:

@@ -75,8 +75,9 @@ def verify_password(password: str, stored: str) -> bool:
     """True if ``password`` matches the stored hash."""
     try:
         _, n, r, p, salt, digest = stored.split("$")
-        computed = hashlib.scrypt(password.encode(), salt=bytes.fromhex(salt), dklen=32,
-                                  n=int(n), r=int(r), p=int(p))
+        computed = hashlib.scrypt(
+            password.encode(), salt=bytes.fromhex(salt), dklen=32, n=int(n), r=int(r), p=int(p)
+        )
     except ValueError:
         return False
     return hmac.compare_digest(computed.hex(), digest)
@@ -101,8 +102,9 @@ async def verify_csrf(request: Request) -> None:
         value = (await request.form()).get(CSRF_FIELD)
         sent = value if isinstance(value, str) else None
     if not isinstance(expected, str) or sent is None or not hmac.compare_digest(expected, sent):
-        raise HTTPException(403, "This form has expired or did not come from this site; "
-                                 "reload the page and try again.")
+        raise HTTPException(
+            403, "This form has expired or did not come from this site; reload the page and try again."
+        )
 
 
 def is_form(request: Request) -> bool:

@@ -15,8 +15,9 @@ TEMPLATES_DIR = PROJECT_ROOT / "templates"
 templates = Jinja2Templates(directory=str(TEMPLATES_DIR))
 
 
-def render(request: Request, name: str, context: dict[str, Any] | None = None,
-           status_code: int = 200) -> HTMLResponse:
+def render(
+    request: Request, name: str, context: dict[str, Any] | None = None, status_code: int = 200
+) -> HTMLResponse:
     """The template ``name`` as a page."""
     full = {"csrf_token": csrf_token(request), "messages": [], **(context or {})}
     return templates.TemplateResponse(request, name, full, status_code=status_code)

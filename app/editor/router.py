@@ -43,13 +43,18 @@ async def read_json(request: Request, model: type[M], settings: Settings) -> M:
     async for chunk in request.stream():
         body += chunk
         if len(body) > cap:
-            raise HTTPException(413, f"Your code is over the limit of {settings.code_max_bytes:,} bytes. "
-                                     "Remove something (large tables or data) and try again.")
+            raise HTTPException(
+                413,
+                f"Your code is over the limit of {settings.code_max_bytes:,} bytes. "
+                "Remove something (large tables or data) and try again.",
+            )
     try:
         return model.model_validate(json.loads(body or b"{}"))
     except (ValueError, ValidationError):
-        raise HTTPException(422, "The page sent something the server does not understand; "
-                                 "reload the page (your code is saved).") from None
+        raise HTTPException(
+            422,
+            "The page sent something the server does not understand; reload the page (your code is saved).",
+        ) from None
 
 
 async def code_body(request: Request, settings: SettingsDep) -> CodeIn:
@@ -89,23 +94,29 @@ def size_checked(source: str, settings: Settings) -> str:
 
 
 @router.post("/editor/save")
-def save(request: Request, participant: CurrentParticipant, body: CodeBody, db: DbDep,
-         settings: SettingsDep) -> dict[str, Any]:
+def save(
+    request: Request, participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep
+) -> dict[str, Any]:
     """Autosave: store the code if it changed (an older save arriving late is ignored)."""
     wait = limiter(request, "save", settings.saves_per_minute).hit(f"participant:{participant.id}")
     if wait is not None:
         raise HTTPException(429, f"Saving too often; the next save is in {wait:.0f} s.")
     session = editing_session(db, participant)
-    snapshot = service.save_code(db, session, size_checked(body.source, settings), body.seq,
-                                 SnapshotReason.AUTOSAVE, settings)
+    snapshot = service.save_code(
+        db, session, size_checked(body.source, settings), body.seq, SnapshotReason.AUTOSAVE, settings
+    )
     saved = snapshot.saved_at if snapshot else utcnow()
-    return {"seq": session.last_seq, "saved_at": saved.isoformat().replace("+00:00", "Z"),
-            "sha256": service.sha256(body.source)}
+    return {
+        "seq": session.last_seq,
+        "saved_at": saved.isoformat().replace("+00:00", "Z"),
+        "sha256": service.sha256(body.source),
+    }
 
 
 @router.post("/editor/check")
-def check(participant: CurrentParticipant, body: SourceBody, db: DbDep,
-          settings: SettingsDep) -> dict[str, Any]:
+def check(
+    participant: CurrentParticipant, body: SourceBody, db: DbDep, settings: SettingsDep
+) -> dict[str, Any]:
     """The static check only: syntax, the function, its parameters."""
     session = editing_session(db, participant)
     group = study_of(participation.version_of(db, participant)).group(participant.group_key)
@@ -114,13 +125,19 @@ def check(participant: CurrentParticipant, body: SourceBody, db: DbDep,
 
 
 @router.post("/editor/run")
-def run(participant: CurrentParticipant, body: CodeBody, db: DbDep,
-        settings: SettingsDep) -> dict[str, Any]:
+def run(participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep) -> dict[str, Any]:
     """Save, check, then queue a sandboxed test run; a static error comes back without a run."""
     session = editing_session(db, participant)
     study = study_of(participation.version_of(db, participant))
-    outcome = service.start_run(db, session, study, study.group(participant.group_key),
-                                size_checked(body.source, settings), body.seq, settings)
+    outcome = service.start_run(
+        db,
+        session,
+        study,
+        study.group(participant.group_key),
+        size_checked(body.source, settings),
+        body.seq,
+        settings,
+    )
     if isinstance(outcome, service.StaticError):
         return {"run_id": None, "error": outcome.as_dict()}
     return {"run_id": outcome.id, "error": None}
@@ -135,20 +152,26 @@ def state(participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
     if participant.page == "editor":
         service.submit_if_due(db, session, participant)
     moved = participant.page != "editor"
-    return {"deadline": iso(session.deadline_at), "server_now": iso(utcnow()),
-            "paused": session.paused_at is not None, "status": session.status,
-            "remaining_seconds": service.remaining_seconds(session),
-            "redirect": f"/s/{participant.page}" if moved else None}
+    return {
+        "deadline": iso(session.deadline_at),
+        "server_now": iso(utcnow()),
+        "paused": session.paused_at is not None,
+        "status": session.status,
+        "remaining_seconds": service.remaining_seconds(session),
+        "redirect": f"/s/{participant.page}" if moved else None,
+    }
 
 
 @router.post("/editor/submit")
-def submit(participant: CurrentParticipant, body: CodeBody, db: DbDep,
-           settings: SettingsDep) -> dict[str, Any]:
+def submit(
+    participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep
+) -> dict[str, Any]:
     """Save the final code and submit it; then the questionnaires."""
     session = editing_session(db, participant)
     if session.status == "editing":
-        service.save_code(db, session, size_checked(body.source, settings), body.seq,
-                          SnapshotReason.SUBMIT, settings)
+        service.save_code(
+            db, session, size_checked(body.source, settings), body.seq, SnapshotReason.SUBMIT, settings
+        )
         service.submit(db, session, participant, automatic=False)
     return {"redirect": f"/s/{participant.page}"}
 
@@ -156,8 +179,11 @@ def submit(participant: CurrentParticipant, body: CodeBody, db: DbDep,
 def owned_run(db: Session, participant: Participant, run_id: int) -> Run:
     """The run, if it belongs to one of this participant's sessions; 404 otherwise (others' runs
     are indistinguishable from missing ones)."""
-    run = db.scalar(select(Run).join(StudySession, Run.session_id == StudySession.id)
-                    .where(Run.id == run_id, StudySession.participant_id == participant.id))
+    run = db.scalar(
+        select(Run)
+        .join(StudySession, Run.session_id == StudySession.id)
+        .where(Run.id == run_id, StudySession.participant_id == participant.id)
+    )
     if run is None:
         raise HTTPException(404, "No such run.")
     return run
@@ -189,8 +215,11 @@ def events(run_id: int, request: Request, participant: CurrentParticipant, db: D
     owned_run(db, participant, run_id)
     after = last_event_id(request)
     stream = run_events(request, request.app.state.sessions, run_id, after)
-    return StreamingResponse(stream, media_type="text/event-stream",
-                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+    return StreamingResponse(
+        stream,
+        media_type="text/event-stream",
+        headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+    )
 
 
 def last_event_id(request: Request) -> int:
@@ -199,8 +228,9 @@ def last_event_id(request: Request) -> int:
     return int(value) if value.isdigit() else 0
 
 
-async def run_events(request: Request, sessions: sessionmaker[Session], run_id: int,
-                     after: int) -> AsyncIterator[str]:
+async def run_events(
+    request: Request, sessions: sessionmaker[Session], run_id: int, after: int
+) -> AsyncIterator[str]:
     """Poll the stored points and the run's status; send what is new."""
     status = None
     idle = 0.0
@@ -223,8 +253,9 @@ async def run_events(request: Request, sessions: sessionmaker[Session], run_id: 
         await asyncio.sleep(pause)
 
 
-def read_progress(sessions: sessionmaker[Session], run_id: int,
-                  after: int) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+def read_progress(
+    sessions: sessionmaker[Session], run_id: int, after: int
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Points stored after ``after``, and the run's status (with its outcome once finished).
 
     The status is read first: a run seen finished had stored all its points before, so the
@@ -234,16 +265,23 @@ def read_progress(sessions: sessionmaker[Session], run_id: int,
         # Every open live curve polls four times a second: only the status column and the
         # points' own columns, not the run's code, request and result, which only the end needs.
         status = db.execute(select(Run.status).where(Run.id == run_id)).scalar_one()
-        rows = db.execute(select(RunBatch.id, RunBatch.repetition, RunBatch.index, RunBatch.games,
-                                 RunBatch.score)
-                          .where(RunBatch.run_id == run_id, RunBatch.id > after)
-                          .order_by(RunBatch.id).limit(BATCHES_PER_POLL)).all()
+        rows = db.execute(
+            select(RunBatch.id, RunBatch.repetition, RunBatch.index, RunBatch.games, RunBatch.score)
+            .where(RunBatch.run_id == run_id, RunBatch.id > after)
+            .order_by(RunBatch.id)
+            .limit(BATCHES_PER_POLL)
+        ).all()
         batches = [row._asdict() for row in rows]
         if status not in FINISHED:
             return batches, {"status": status}
         run = db.get_one(Run, run_id)
-        return batches, {"status": run.status, "average": run.average, "asymptotic": run.asymptotic,
-                         "error": service.run_error(run), "replay": service.has_replay(run)}
+        return batches, {
+            "status": run.status,
+            "average": run.average,
+            "asymptotic": run.asymptotic,
+            "error": service.run_error(run),
+            "replay": service.has_replay(run),
+        }
 
 
 def sse(event: str, data: dict[str, Any], event_id: int | None = None) -> str:

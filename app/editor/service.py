@@ -46,8 +46,13 @@ TEMPLATES_DIR = PROJECT_ROOT / "study_assets" / "templates"
 BASELINES_DIR = PROJECT_ROOT / "study_assets" / "baselines"
 DEADLINE_GRACE_SECONDS = 5.0
 """Saves still land this long after the deadline (the browser's last save is on its way)."""
-CONDITION_TITLES = {"QA": "Abstraction", "QR": "Reward shaping", "QS": "Similarities",
-                    "QRS": "Shaping and similarities", "Q": "Baseline"}
+CONDITION_TITLES = {
+    "QA": "Abstraction",
+    "QR": "Reward shaping",
+    "QS": "Similarities",
+    "QRS": "Shaping and similarities",
+    "Q": "Baseline",
+}
 
 
 @dataclass(frozen=True)
@@ -111,18 +116,31 @@ def check_size(source: str, settings: Settings) -> None:
     """Refuse code over the size cap, saying how large it is and what is allowed."""
     size = len(source.encode())
     if size > settings.code_max_bytes:
-        raise ValueError(f"Your code is {size:,} bytes; the limit is {settings.code_max_bytes:,} "
-                         "bytes. Remove something (large tables or data) and try again.")
+        raise ValueError(
+            f"Your code is {size:,} bytes; the limit is {settings.code_max_bytes:,} "
+            "bytes. Remove something (large tables or data) and try again."
+        )
 
 
 def last_snapshot(db: Session, session_id: int) -> CodeSnapshot | None:
     """The most recent saved code of the session."""
-    return db.scalar(select(CodeSnapshot).where(CodeSnapshot.session_id == session_id)
-                     .order_by(CodeSnapshot.id.desc()).limit(1))
+    return db.scalar(
+        select(CodeSnapshot)
+        .where(CodeSnapshot.session_id == session_id)
+        .order_by(CodeSnapshot.id.desc())
+        .limit(1)
+    )
 
 
-def save_code(db: Session, session: StudySession, source: str, seq: int, reason: SnapshotReason,
-              settings: Settings, now: datetime | None = None) -> CodeSnapshot | None:
+def save_code(
+    db: Session,
+    session: StudySession,
+    source: str,
+    seq: int,
+    reason: SnapshotReason,
+    settings: Settings,
+    now: datetime | None = None,
+) -> CodeSnapshot | None:
     """Store the code if it is new; an autosave older than the last stored is ignored.
 
     Raises Conflict once the session no longer takes code, ValueError over the size cap.
@@ -137,8 +155,14 @@ def save_code(db: Session, session: StudySession, source: str, seq: int, reason:
     previous = last_snapshot(db, session.id)
     if previous is not None and previous.source == source and reason == SnapshotReason.AUTOSAVE:
         return previous
-    snapshot = CodeSnapshot(session_id=session.id, seq=seq, reason=reason.value, source=source,
-                            sha256=sha256(source), saved_at=now)
+    snapshot = CodeSnapshot(
+        session_id=session.id,
+        seq=seq,
+        reason=reason.value,
+        source=source,
+        sha256=sha256(source),
+        saved_at=now,
+    )
     db.add(snapshot)
     db.flush()
     return snapshot
@@ -167,23 +191,42 @@ def check_run_rate(db: Session, session: StudySession, settings: Settings, now: 
     """Refuse a run beyond the participant's per-minute allowance (counted in the database,
     so every web process shares it)."""
     since = now - timedelta(seconds=60)
-    times = db.scalars(select(Run.queued_at).where(Run.session_id == session.id, Run.queued_at > since)
-                       .order_by(Run.queued_at)).all()
+    times = db.scalars(
+        select(Run.queued_at)
+        .where(Run.session_id == session.id, Run.queued_at > since)
+        .order_by(Run.queued_at)
+    ).all()
     if len(times) >= settings.runs_per_minute:
         wait = max(1.0, (times[0] + timedelta(seconds=60) - now).total_seconds())
-        raise TooMany(f"You have started {len(times)} runs in the last minute; "
-                      f"wait {wait:.0f} s before the next.", wait)
+        raise TooMany(
+            f"You have started {len(times)} runs in the last minute; wait {wait:.0f} s before the next.", wait
+        )
 
 
 def run_request(session: StudySession, study: StudyFile, group: Group, source: str) -> RunRequest:
     """The participant's test run: the study's test procedure, a fresh seed, a replay at the end."""
-    return RunRequest(domain=session.domain, condition=session.condition, source=source,
-                      protocol=study.procedures.test, seed=random.SystemRandom().randrange(2**31),
-                      tile_coding=group.tile_coding, options=dict(group.options), replay=True)
+    return RunRequest(
+        domain=session.domain,
+        condition=session.condition,
+        source=source,
+        protocol=study.procedures.test,
+        seed=random.SystemRandom().randrange(2**31),
+        tile_coding=group.tile_coding,
+        options=dict(group.options),
+        replay=True,
+    )
 
 
-def start_run(db: Session, session: StudySession, study: StudyFile, group: Group, source: str,
-              seq: int, settings: Settings, now: datetime | None = None) -> Run | StaticError:
+def start_run(
+    db: Session,
+    session: StudySession,
+    study: StudyFile,
+    group: Group,
+    source: str,
+    seq: int,
+    settings: Settings,
+    now: datetime | None = None,
+) -> Run | StaticError:
     """Save, check statically, then queue a sandboxed test run (cancelling the session's last)."""
     now = now or utcnow()
     save_code(db, session, source, seq, SnapshotReason.RUN, settings, now)
@@ -196,32 +239,55 @@ def start_run(db: Session, session: StudySession, study: StudyFile, group: Group
     return create_test_run(db, request, limits, session_id=session.id)
 
 
-def submit(db: Session, session: StudySession, participant: Participant, automatic: bool,
-           now: datetime | None = None) -> Submission | None:
+def submit(
+    db: Session, session: StudySession, participant: Participant, automatic: bool, now: datetime | None = None
+) -> Submission | None:
     """Submit the session's last saved code; None if it was already submitted."""
     now = now or utcnow()
-    changed = updated(db, update(StudySession)
-                      .where(StudySession.id == session.id, StudySession.status == SessionStatus.EDITING)
-                      .values(status=SessionStatus.SUBMITTED.value, submitted_at=now,
-                              auto_submitted=automatic))
+    changed = updated(
+        db,
+        update(StudySession)
+        .where(StudySession.id == session.id, StudySession.status == SessionStatus.EDITING)
+        .values(status=SessionStatus.SUBMITTED.value, submitted_at=now, auto_submitted=automatic),
+    )
     if not changed:
         return None
     db.refresh(session)
     snapshot = last_snapshot(db, session.id)
     source = snapshot.source if snapshot is not None else template_source(session.domain, session.condition)
-    submission = Submission(session_id=session.id, snapshot_id=snapshot.id if snapshot else None,
-                            source=source, sha256=sha256(source), automatic=automatic, submitted_at=now)
+    submission = Submission(
+        session_id=session.id,
+        snapshot_id=snapshot.id if snapshot else None,
+        source=source,
+        sha256=sha256(source),
+        automatic=automatic,
+        submitted_at=now,
+    )
     db.add(submission)
     cancel_session_runs(db, session.id)
-    db.execute(update(PageEvent).where(PageEvent.participant_id == participant.id,
-                                       PageEvent.session_id == session.id, PageEvent.page == "editor",
-                                       PageEvent.submitted_at.is_(None)).values(submitted_at=now))
+    db.execute(
+        update(PageEvent)
+        .where(
+            PageEvent.participant_id == participant.id,
+            PageEvent.session_id == session.id,
+            PageEvent.page == "editor",
+            PageEvent.submitted_at.is_(None),
+        )
+        .values(submitted_at=now)
+    )
     if participant.page == "editor":
         participant.page = "tlx"
     if automatic:
-        db.add(AuditEvent(actor="scheduler", action="auto_submit", participant_id=participant.id,
-                          session_id=session.id, study_version_id=participant.study_version_id,
-                          reason="the deadline passed"))
+        db.add(
+            AuditEvent(
+                actor="scheduler",
+                action="auto_submit",
+                participant_id=participant.id,
+                session_id=session.id,
+                study_version_id=participant.study_version_id,
+                reason="the deadline passed",
+            )
+        )
     db.flush()
     return submission
 
@@ -230,9 +296,13 @@ def submit_due_sessions(db: Session, now: datetime | None = None) -> list[int]:
     """Submit every running session past its deadline and grace; their ids."""
     now = now or utcnow()
     cutoff = now - timedelta(seconds=DEADLINE_GRACE_SECONDS)
-    due = db.scalars(select(StudySession).where(StudySession.status == SessionStatus.EDITING,
-                                                StudySession.deadline_at <= cutoff,
-                                                StudySession.paused_at.is_(None))).all()
+    due = db.scalars(
+        select(StudySession).where(
+            StudySession.status == SessionStatus.EDITING,
+            StudySession.deadline_at <= cutoff,
+            StudySession.paused_at.is_(None),
+        )
+    ).all()
     done = []
     for session in due:
         participant = db.get_one(Participant, session.participant_id)
@@ -241,8 +311,9 @@ def submit_due_sessions(db: Session, now: datetime | None = None) -> list[int]:
     return done
 
 
-def submit_if_due(db: Session, session: StudySession, participant: Participant,
-                  now: datetime | None = None) -> bool:
+def submit_if_due(
+    db: Session, session: StudySession, participant: Participant, now: datetime | None = None
+) -> bool:
     """Submit this session now if its deadline and grace have passed (a request found it late)."""
     now = now or utcnow()
     if session.status != SessionStatus.EDITING or accepts_code(session, now):
@@ -284,12 +355,27 @@ def extend(db: Session, session: StudySession, actor: str, minutes: float, reaso
     audit(db, session, actor, "extend", reason, {"minutes": minutes})
 
 
-def audit(db: Session, session: StudySession, actor: str, action: str, reason: str,
-          detail: dict[str, Any] | None = None) -> None:
+def audit(
+    db: Session,
+    session: StudySession,
+    actor: str,
+    action: str,
+    reason: str,
+    detail: dict[str, Any] | None = None,
+) -> None:
     """One audit event about a session."""
     participant = db.get_one(Participant, session.participant_id)
-    db.add(AuditEvent(actor=actor, action=action, participant_id=participant.id, session_id=session.id,
-                      study_version_id=participant.study_version_id, reason=reason.strip(), detail=detail))
+    db.add(
+        AuditEvent(
+            actor=actor,
+            action=action,
+            participant_id=participant.id,
+            session_id=session.id,
+            study_version_id=participant.study_version_id,
+            reason=reason.strip(),
+            detail=detail,
+        )
+    )
 
 
 def require_reason(reason: str) -> None:
@@ -310,14 +396,20 @@ def baseline_curve(domain_id: str, protocol: str) -> dict[str, list[float]]:
 
 def session_runs(db: Session, session_id: int) -> list[Run]:
     """The session's test runs, oldest first."""
-    return list(db.scalars(select(Run).where(Run.session_id == session_id, Run.kind == RunKind.TEST)
-                           .order_by(Run.id)).all())
+    return list(
+        db.scalars(
+            select(Run).where(Run.session_id == session_id, Run.kind == RunKind.TEST).order_by(Run.id)
+        ).all()
+    )
 
 
 def run_curve(db: Session, run_id: int) -> dict[str, list[float]]:
     """A test run's stored points (its only repetition)."""
-    rows = db.execute(select(RunBatch.games, RunBatch.score).where(RunBatch.run_id == run_id)
-                      .order_by(RunBatch.repetition, RunBatch.index)).all()
+    rows = db.execute(
+        select(RunBatch.games, RunBatch.score)
+        .where(RunBatch.run_id == run_id)
+        .order_by(RunBatch.repetition, RunBatch.index)
+    ).all()
     return {"games": [row[0] for row in rows], "score": [row[1] for row in rows]}
 
 
@@ -330,8 +422,15 @@ def run_error(run: Run) -> dict[str, Any] | None:
 
 def run_summary(db: Session, run: Run) -> dict[str, Any]:
     """A run as the editor page shows it."""
-    return {"id": run.id, "status": run.status, **run_curve(db, run.id), "error": run_error(run),
-            "average": run.average, "asymptotic": run.asymptotic, "replay": has_replay(run)}
+    return {
+        "id": run.id,
+        "status": run.status,
+        **run_curve(db, run.id),
+        "error": run_error(run),
+        "average": run.average,
+        "asymptotic": run.asymptotic,
+        "replay": has_replay(run),
+    }
 
 
 def has_replay(run: Run) -> bool:
@@ -341,5 +440,4 @@ def has_replay(run: Run) -> bool:
 
 def active_run_id(db: Session, session_id: int) -> int | None:
     """The session's run still queued or running, if any."""
-    return db.scalar(select(func.max(Run.id)).where(Run.session_id == session_id,
-                                                    Run.status.in_(ACTIVE)))
+    return db.scalar(select(func.max(Run.id)).where(Run.session_id == session_id, Run.status.in_(ACTIVE)))

@@ -37,8 +37,9 @@ class AuditEvent(Base):
     """"researcher:<id>", "participant:<code>", "scheduler" or "cli"."""
     action: Mapped[str] = mapped_column(String(64))
     study_version_id: Mapped[int | None] = mapped_column(ForeignKey("study_versions.id"))
-    participant_id: Mapped[int | None] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"),
-                                                       index=True)
+    participant_id: Mapped[int | None] = mapped_column(
+        ForeignKey("participants.id", ondelete="CASCADE"), index=True
+    )
     session_id: Mapped[int | None] = mapped_column(ForeignKey("sessions.id", ondelete="CASCADE"))
     reason: Mapped[str | None] = mapped_column(String(1000))
     detail: Mapped[dict[str, Any] | None] = mapped_column(json_type())

@@ -55,8 +55,9 @@ class Consent(Base):
     __tablename__ = "consents"
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"),
-                                                unique=True)
+    participant_id: Mapped[int] = mapped_column(
+        ForeignKey("participants.id", ondelete="CASCADE"), unique=True
+    )
     version: Mapped[str] = mapped_column(String(64))
     text_sha256: Mapped[str] = mapped_column(String(64))
     agreed_at: Mapped[datetime] = mapped_column(default=utcnow)
@@ -70,8 +71,9 @@ class Demographics(Base):
     __tablename__ = "demographics"
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"),
-                                                unique=True)
+    participant_id: Mapped[int] = mapped_column(
+        ForeignKey("participants.id", ondelete="CASCADE"), unique=True
+    )
     age: Mapped[int | None]
     gender: Mapped[str | None] = mapped_column(String(64))
     degree: Mapped[str | None] = mapped_column(String(64))

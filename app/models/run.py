@@ -81,7 +81,8 @@ class Evaluation(Base):
     source_sha256: Mapped[str | None] = mapped_column(String(64))
     engine_version: Mapped[str] = mapped_column(String(64))
     submission_id: Mapped[int | None] = mapped_column(
-        ForeignKey("submissions.id", ondelete="SET NULL"), index=True)
+        ForeignKey("submissions.id", ondelete="SET NULL"), index=True
+    )
     """The submission evaluated, if any (a reference agent has none)."""
     result: Mapped[dict[str, Any] | None] = mapped_column(json_type())
     """The aggregate over the repetitions."""

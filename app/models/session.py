@@ -71,8 +71,11 @@ class StudySession(Base):
     """The highest autosave sequence number stored; older saves arriving late are ignored."""
 
     snapshots: Mapped[list[CodeSnapshot]] = relationship(
-        back_populates="session", order_by=lambda: CodeSnapshot.id, cascade="all, delete-orphan",
-        passive_deletes=True)
+        back_populates="session",
+        order_by=lambda: CodeSnapshot.id,
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+    )
     submission: Mapped[Submission | None] = relationship(back_populates="session")
 
 

@@ -23,7 +23,8 @@ class Study(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
     versions: Mapped[list[StudyVersion]] = relationship(
-        back_populates="study", order_by=lambda: StudyVersion.number, cascade="all, delete-orphan")
+        back_populates="study", order_by=lambda: StudyVersion.number, cascade="all, delete-orphan"
+    )
 
 
 class StudyVersion(Base):

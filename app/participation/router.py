@@ -53,14 +53,20 @@ def join_by_code(request: Request, form: PostedForm, db: DbDep, settings: Settin
     address = request.client.host if request.client else "unknown"
     wait = limiter(request, "join", settings.joins_per_minute).hit(address)
     if wait is not None:
-        return render(request, "participation/join.html",
-                      {"errors": {"code": f"Too many attempts; try again in {wait:.0f} s."}, "code": code},
-                      status_code=429)
+        return render(
+            request,
+            "participation/join.html",
+            {"errors": {"code": f"Too many attempts; try again in {wait:.0f} s."}, "code": code},
+            status_code=429,
+        )
     participant = service.by_code(db, code)
     if participant is None:
-        return render(request, "participation/join.html",
-                      {"errors": {"code": "No participant has this code; check it and try again."},
-                       "code": code}, status_code=400)
+        return render(
+            request,
+            "participation/join.html",
+            {"errors": {"code": "No participant has this code; check it and try again."}, "code": code},
+            status_code=400,
+        )
     return sign_in(request, participant)
 
 
@@ -108,8 +114,9 @@ def show_page(page: str, request: Request, participant: CurrentParticipant, db: 
 
 
 @router.post("/s/{page}")
-def submit_page(page: str, request: Request, form: PostedForm, participant: CurrentParticipant,
-                db: DbDep) -> Response:
+def submit_page(
+    page: str, request: Request, form: PostedForm, participant: CurrentParticipant, db: DbDep
+) -> Response:
     """Submit the current page; a stale form (another tab moved on) just redirects."""
     current = resolve(db, participant)
     if page != current or page not in SUBMIT:
@@ -146,9 +153,13 @@ class PageContext:
 
     def render(self, name: str, extra: dict[str, Any], status_code: int = 200) -> Response:
         """A participant page with the study's and session's basics filled in."""
-        base = {"study_title": self.study.title, "participant_code": self.participant.code,
-                "page": self.participant.page, "session_number": self.participant.session_number,
-                "session_count": self.study.session_count()}
+        base = {
+            "study_title": self.study.title,
+            "participant_code": self.participant.code,
+            "page": self.participant.page,
+            "session_number": self.participant.session_number,
+            "session_count": self.study.session_count(),
+        }
         return render(self.request, name, {**base, **extra}, status_code)
 
 
@@ -158,9 +169,15 @@ Errors = dict[str, str]
 
 def show_consent(context: PageContext, form: Form | None, errors: Errors) -> Response:
     """The consent text and the agreement box."""
-    return context.render("participation/consent.html", {
-        "consent_html": markdown.render(context.study.consent.text),
-        "consent_version": context.study.consent.version, "errors": errors}, 400 if errors else 200)
+    return context.render(
+        "participation/consent.html",
+        {
+            "consent_html": markdown.render(context.study.consent.text),
+            "consent_version": context.study.consent.version,
+            "errors": errors,
+        },
+        400 if errors else 200,
+    )
 
 
 def submit_consent(context: PageContext, form: Form) -> None:
@@ -170,9 +187,16 @@ def submit_consent(context: PageContext, form: Form) -> None:
 
 def show_demographics(context: PageContext, form: Form | None, errors: Errors) -> Response:
     """The demographic questions, with answers kept after an error."""
-    return context.render("participation/demographics.html", {
-        "asked": context.study.demographics, "choices": service.CHOICES, "form": form or {},
-        "errors": errors}, 400 if errors else 200)
+    return context.render(
+        "participation/demographics.html",
+        {
+            "asked": context.study.demographics,
+            "choices": service.CHOICES,
+            "form": form or {},
+            "errors": errors,
+        },
+        400 if errors else 200,
+    )
 
 
 def submit_demographics(context: PageContext, form: Form) -> None:
@@ -184,12 +208,19 @@ def show_tutorial(context: PageContext, form: Form | None, errors: Errors) -> Re
     """The domain and condition's tutorial, with pictures the platform draws."""
     session = context.session
     domain = get_domain(session.domain)
-    return context.render("participation/tutorial.html", {
-        "tutorial_html": markdown.render(tutorial_text(session.domain, session.condition,
-                                                       context.group.tile_coding)),
-        "pictures": tutorial_pictures(session.domain), "domain_title": domain.name.title(),
-        "condition": session.condition, "condition_title": editor.CONDITION_TITLES[session.condition],
-        "time_limit_minutes": minutes(session.time_limit_seconds)})
+    return context.render(
+        "participation/tutorial.html",
+        {
+            "tutorial_html": markdown.render(
+                tutorial_text(session.domain, session.condition, context.group.tile_coding)
+            ),
+            "pictures": tutorial_pictures(session.domain),
+            "domain_title": domain.name.title(),
+            "condition": session.condition,
+            "condition_title": editor.CONDITION_TITLES[session.condition],
+            "time_limit_minutes": minutes(session.time_limit_seconds),
+        },
+    )
 
 
 def minutes(seconds: int | None) -> int | None:
@@ -216,22 +247,36 @@ def editor_data(db: Session, session: StudySession, study: StudyFile, context: P
     runs = editor.session_runs(db, session.id)
     finished = [editor.run_summary(db, run) for run in runs if run.status not in editor.ACTIVE]
     return {
-        "session": {"id": session.id, "number": session.number, "of": study.session_count(),
-                    "domain": domain.id,
-                    "domain_title": domain.name.title(), "condition": session.condition,
-                    "condition_title": editor.CONDITION_TITLES[session.condition]},
+        "session": {
+            "id": session.id,
+            "number": session.number,
+            "of": study.session_count(),
+            "domain": domain.id,
+            "domain_title": domain.name.title(),
+            "condition": session.condition,
+            "condition_title": editor.CONDITION_TITLES[session.condition],
+        },
         "source": editor.current_source(db, session, context.group),
         "seq": session.last_seq,
-        "deadline": iso(session.deadline_at), "server_now": iso(utcnow()),
+        "deadline": iso(session.deadline_at),
+        "server_now": iso(utcnow()),
         "paused": session.paused_at is not None,
-        "lower_is_better": domain.lower_is_better, "score_label": domain.score_name,
+        "lower_is_better": domain.lower_is_better,
+        "score_label": domain.score_name,
         "baseline": editor.baseline_curve(domain.id, study.procedures.test),
-        "runs": finished, "active_run": editor.active_run_id(db, session.id),
+        "runs": finished,
+        "active_run": editor.active_run_id(db, session.id),
         "max_code_bytes": context.request.app.state.settings.code_max_bytes,
-        "urls": {"save": "/api/editor/save", "check": "/api/editor/check", "run": "/api/editor/run",
-                 "submit": "/api/editor/submit", "state": "/api/editor/state",
-                 "events": "/api/runs/{id}/events", "cancel": "/api/runs/{id}/cancel",
-                 "replay": "/api/runs/{id}/replay"},
+        "urls": {
+            "save": "/api/editor/save",
+            "check": "/api/editor/check",
+            "run": "/api/editor/run",
+            "submit": "/api/editor/submit",
+            "state": "/api/editor/state",
+            "events": "/api/runs/{id}/events",
+            "cancel": "/api/runs/{id}/cancel",
+            "replay": "/api/runs/{id}/replay",
+        },
     }
 
 
@@ -249,8 +294,9 @@ def show_tlx(context: PageContext, form: Form | None, errors: Errors) -> Respons
 def submit_tlx(context: PageContext, form: Form) -> None:
     """Store the TLX answers."""
     event = service.open_visit(context.db, context.participant.id, "tlx", context.session.id)
-    questionnaires.save_tlx(context.db, context.session.id, form, context.study.tlx.weights,
-                            event.entered_at if event else None)
+    questionnaires.save_tlx(
+        context.db, context.session.id, form, context.study.tlx.weights, event.entered_at if event else None
+    )
 
 
 def show_likert(context: PageContext, form: Form | None, errors: Errors) -> Response:
@@ -261,16 +307,18 @@ def show_likert(context: PageContext, form: Form | None, errors: Errors) -> Resp
 
 def submit_likert(context: PageContext, form: Form) -> None:
     """Store the Likert answers."""
-    questionnaires.save_likert(context.db, context.session.id, context.study.likert.items,
-                               context.study.likert.version, form)
+    questionnaires.save_likert(
+        context.db, context.session.id, context.study.likert.items, context.study.likert.version, form
+    )
 
 
 def show_wait(context: PageContext, form: Form | None, errors: Errors) -> Response:
     """When the next session opens."""
     session = context.session
-    return context.render("participation/wait.html", {
-        "opens_at": iso(session.opens_at), "next_number": session.number,
-        "first": session.number == 1})
+    return context.render(
+        "participation/wait.html",
+        {"opens_at": iso(session.opens_at), "next_number": session.number, "first": session.number == 1},
+    )
 
 
 def show_done(context: PageContext, form: Form | None, errors: Errors) -> Response:
@@ -285,11 +333,20 @@ def show_withdrawn(context: PageContext, form: Form | None, errors: Errors) -> R
 
 Show = Callable[[PageContext, Form | None, Errors], Response]
 SHOW: dict[str, Show] = {
-    "consent": show_consent, "demographics": show_demographics, "tutorial": show_tutorial,
-    "editor": show_editor, "tlx": show_tlx, "likert": show_likert, "wait": show_wait,
-    "done": show_done, "withdrawn": show_withdrawn,
+    "consent": show_consent,
+    "demographics": show_demographics,
+    "tutorial": show_tutorial,
+    "editor": show_editor,
+    "tlx": show_tlx,
+    "likert": show_likert,
+    "wait": show_wait,
+    "done": show_done,
+    "withdrawn": show_withdrawn,
 }
 SUBMIT: dict[str, Callable[[PageContext, Form], None]] = {
-    "consent": submit_consent, "demographics": submit_demographics, "tutorial": submit_tutorial,
-    "tlx": submit_tlx, "likert": submit_likert,
+    "consent": submit_consent,
+    "demographics": submit_demographics,
+    "tutorial": submit_tutorial,
+    "tlx": submit_tlx,
+    "likert": submit_likert,
 }

@@ -35,8 +35,16 @@ from app.participation import flow
 from app.studies.schemas import Group, StudyFile
 from app.studies.service import freeze, study_of
 
-DEGREES = ("high school", "bachelor's student", "bachelor's degree", "master's student",
-           "master's degree", "doctoral student", "doctorate", "other")
+DEGREES = (
+    "high school",
+    "bachelor's student",
+    "bachelor's degree",
+    "master's student",
+    "master's degree",
+    "doctoral student",
+    "doctorate",
+    "other",
+)
 GENDERS = ("female", "male", "non-binary", "another", "prefer not to say")
 RL_EXPERIENCE = ("none", "heard of it", "took a course", "used it in a project", "research in RL")
 CHOICES = {"gender": GENDERS, "degree": DEGREES, "rl_experience": RL_EXPERIENCE}
@@ -62,13 +70,22 @@ def enrol(db: Session, version: StudyVersion, count: int = 1) -> list[Enrolment]
 def enrol_one(db: Session, version: StudyVersion, study: StudyFile) -> Enrolment:
     """One participant with a fresh code and link, sessions planned in their order."""
     group, order_index, order = assign(db, version, study)
-    number = (db.scalar(select(func.max(Participant.enrolment))
-                        .where(Participant.study_version_id == version.id)) or 0) + 1
+    number = (
+        db.scalar(select(func.max(Participant.enrolment)).where(Participant.study_version_id == version.id))
+        or 0
+    ) + 1
     token = new_token()
-    participant = Participant(study_version_id=version.id, code=unused_code(db),
-                              token_sha256=token_sha256(token), enrolment=number,
-                              group_key=group.key, condition_order=list(order),
-                              order_index=order_index, page="consent", session_number=1)
+    participant = Participant(
+        study_version_id=version.id,
+        code=unused_code(db),
+        token_sha256=token_sha256(token),
+        enrolment=number,
+        group_key=group.key,
+        condition_order=list(order),
+        order_index=order_index,
+        page="consent",
+        session_number=1,
+    )
     db.add(participant)
     db.flush()
     plan_sessions(db, participant, study, group)
@@ -88,9 +105,11 @@ def assign(db: Session, version: StudyVersion, study: StudyFile) -> tuple[Group,
 
     Withdrawn participants are not counted, so their places are filled again.
     """
-    rows = db.execute(select(Participant.group_key, Participant.order_index)
-                      .where(Participant.study_version_id == version.id,
-                             Participant.withdrawn_at.is_(None))).all()
+    rows = db.execute(
+        select(Participant.group_key, Participant.order_index).where(
+            Participant.study_version_id == version.id, Participant.withdrawn_at.is_(None)
+        )
+    ).all()
     per_group = Counter(row[0] for row in rows)
     group = least_used(study.groups, lambda g: per_group[g.key] / g.weight)
     orders = flow.condition_orders(group.conditions, study.sessions.order)
@@ -109,10 +128,17 @@ def plan_sessions(db: Session, participant: Participant, study: StudyFile, group
     """A session row per condition; the first opens at once, the others when the previous ends."""
     limit = study.sessions.time_limit_minutes
     for number, condition in enumerate(participant.condition_order, start=1):
-        db.add(StudySession(participant_id=participant.id, number=number, domain=group.domain,
-                            condition=condition, status=SessionStatus.WAITING.value,
-                            opens_at=participant.enrolled_at if number == 1 else None,
-                            time_limit_seconds=None if limit is None else limit * 60))
+        db.add(
+            StudySession(
+                participant_id=participant.id,
+                number=number,
+                domain=group.domain,
+                condition=condition,
+                status=SessionStatus.WAITING.value,
+                opens_at=participant.enrolled_at if number == 1 else None,
+                time_limit_seconds=None if limit is None else limit * 60,
+            )
+        )
     db.flush()
 
 
@@ -129,8 +155,11 @@ def by_code(db: Session, typed: str) -> Participant | None:
 def session_of(db: Session, participant: Participant, number: int | None = None) -> StudySession | None:
     """The participant's session ``number`` (their current one by default)."""
     number = participant.session_number if number is None else number
-    return db.scalar(select(StudySession).where(StudySession.participant_id == participant.id,
-                                                StudySession.number == number))
+    return db.scalar(
+        select(StudySession).where(
+            StudySession.participant_id == participant.id, StudySession.number == number
+        )
+    )
 
 
 def version_of(db: Session, participant: Participant) -> StudyVersion:
@@ -162,10 +191,17 @@ def enter_page(db: Session, participant: Participant, page: str, session_id: int
 
 def open_visit(db: Session, participant_id: int, page: str, session_id: int | None) -> PageEvent | None:
     """The visit of this page not yet submitted, if any."""
-    return db.scalar(select(PageEvent).where(
-        PageEvent.participant_id == participant_id, PageEvent.page == page,
-        PageEvent.session_id.is_(None) if session_id is None else PageEvent.session_id == session_id,
-        PageEvent.submitted_at.is_(None)).order_by(PageEvent.id.desc()).limit(1))
+    return db.scalar(
+        select(PageEvent)
+        .where(
+            PageEvent.participant_id == participant_id,
+            PageEvent.page == page,
+            PageEvent.session_id.is_(None) if session_id is None else PageEvent.session_id == session_id,
+            PageEvent.submitted_at.is_(None),
+        )
+        .order_by(PageEvent.id.desc())
+        .limit(1)
+    )
 
 
 def leave_page(db: Session, participant: Participant, page: str, now: datetime | None = None) -> str:
@@ -199,8 +235,9 @@ def open_next_session(db: Session, participant: Participant, study: StudyFile, n
 def give_consent(db: Session, participant: Participant, study: StudyFile, agreed: bool) -> None:
     """Store the consent record of the study's text version, or refuse without agreement."""
     if not agreed:
-        raise FormErrors({"agree": "To take part, tick the box to say you agree; "
-                                   "otherwise you may close this page."})
+        raise FormErrors(
+            {"agree": "To take part, tick the box to say you agree; otherwise you may close this page."}
+        )
     if participant.consent is not None:
         return
     text_sha = hashlib.sha256(study.consent.text.encode()).hexdigest()
@@ -208,8 +245,9 @@ def give_consent(db: Session, participant: Participant, study: StudyFile, agreed
     db.flush()
 
 
-def save_demographics(db: Session, participant: Participant, study: StudyFile,
-                      form: Mapping[str, str]) -> Demographics:
+def save_demographics(
+    db: Session, participant: Participant, study: StudyFile, form: Mapping[str, str]
+) -> Demographics:
     """Validate and store the answers; each may be left blank (stored as NULL)."""
     answers, errors = parse_demographics(form, study.demographics)
     if errors:
@@ -222,8 +260,7 @@ def save_demographics(db: Session, participant: Participant, study: StudyFile,
     return row
 
 
-def parse_demographics(form: Mapping[str, str],
-                       asked: list[str]) -> tuple[dict[str, object], dict[str, str]]:
+def parse_demographics(form: Mapping[str, str], asked: list[str]) -> tuple[dict[str, object], dict[str, str]]:
     """The answers by field (None when blank) and the problems by field."""
     answers: dict[str, object] = {}
     errors: dict[str, str] = {}
@@ -233,8 +270,9 @@ def parse_demographics(form: Mapping[str, str],
             answers[name] = None
         elif name == "age":
             if not value.isdigit() or int(value) not in AGE_RANGE:
-                errors[name] = (f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), "
-                                "or leave it blank.")
+                errors[name] = (
+                    f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), or leave it blank."
+                )
             else:
                 answers[name] = int(value)
         elif name in CHOICES and value not in CHOICES[name]:
@@ -248,5 +286,12 @@ def withdraw(db: Session, participant: Participant, actor: str, reason: str | No
     """Withdraw the participant; their place in the balancing is given to the next enrolled."""
     participant.withdrawn_at = utcnow()
     participant.page = flow.WITHDRAWN
-    db.add(AuditEvent(actor=actor, action="withdraw", participant_id=participant.id,
-                      study_version_id=participant.study_version_id, reason=reason))
+    db.add(
+        AuditEvent(
+            actor=actor,
+            action="withdraw",
+            participant_id=participant.id,
+            study_version_id=participant.study_version_id,
+            reason=reason,
+        )
+    )

@@ -93,8 +93,13 @@ def _pair_view(
         {"key": key, "title": SCALES_BY_KEY[key].title, "id": f"{field}_{key}", "checked": key == chosen}
         for key in pair
     ]
-    return {"position": position, "number": position + 1, "field": field, "options": options,
-            "error": errors.get(field)}
+    return {
+        "position": position,
+        "number": position + 1,
+        "field": field,
+        "options": options,
+        "error": errors.get(field),
+    }
 
 
 def _parsed_or_none(parse: Callable[[str | None], Any], raw: str | None) -> Any:
@@ -166,10 +171,18 @@ def _item_view(item: LikertItemLike, form: Mapping[str, str], errors: Mapping[st
     """One item: its text and anchors, its ten options (the posted one checked) and its error."""
     field = likert.item_field(item.key)
     chosen = _parsed_or_none(likert.parse_answer, form.get(field))
-    options = [{"value": value, "id": f"{field}_{value}", "checked": value == chosen}
-               for value in likert.ITEM_VALUES]
-    return {"key": item.key, "text": item.text, "left": item.left, "right": item.right, "field": field,
-            "options": options, "error": errors.get(field)}
+    options = [
+        {"value": value, "id": f"{field}_{value}", "checked": value == chosen} for value in likert.ITEM_VALUES
+    ]
+    return {
+        "key": item.key,
+        "text": item.text,
+        "left": item.left,
+        "right": item.right,
+        "field": field,
+        "options": options,
+        "error": errors.get(field),
+    }
 
 
 def likert_answers(db: Session, session_id: int) -> list[LikertAnswer]:
@@ -191,9 +204,15 @@ def save_likert(
     values = likert.parse_form(items, form)
     now = utcnow()
     rows = [
-        {"session_id": session_id, "instrument_version": version, "item_key": value.item_key,
-         "position": value.position, "raw_value": value.raw_value, "reverse_keyed": value.reverse_keyed,
-         "submitted_at": now}
+        {
+            "session_id": session_id,
+            "instrument_version": version,
+            "item_key": value.item_key,
+            "position": value.position,
+            "raw_value": value.raw_value,
+            "reverse_keyed": value.reverse_keyed,
+            "submitted_at": now,
+        }
         for value in values
     ]
     _insert_new(db, LikertAnswer, rows, ["session_id", "item_key"])

@@ -25,14 +25,34 @@ class Scale:
 SCALES: tuple[Scale, ...] = (
     Scale("mental", "Mental Demand", "How mentally demanding was the task?", "Very Low", "Very High"),
     Scale("physical", "Physical Demand", "How physically demanding was the task?", "Very Low", "Very High"),
-    Scale("temporal", "Temporal Demand", "How hurried or rushed was the pace of the task?",
-          "Very Low", "Very High"),
-    Scale("performance", "Performance",
-          "How successful were you in accomplishing what you were asked to do?", "Perfect", "Failure"),
-    Scale("effort", "Effort", "How hard did you have to work to accomplish your level of performance?",
-          "Very Low", "Very High"),
-    Scale("frustration", "Frustration",
-          "How insecure, discouraged, irritated, stressed, and annoyed were you?", "Very Low", "Very High"),
+    Scale(
+        "temporal",
+        "Temporal Demand",
+        "How hurried or rushed was the pace of the task?",
+        "Very Low",
+        "Very High",
+    ),
+    Scale(
+        "performance",
+        "Performance",
+        "How successful were you in accomplishing what you were asked to do?",
+        "Perfect",
+        "Failure",
+    ),
+    Scale(
+        "effort",
+        "Effort",
+        "How hard did you have to work to accomplish your level of performance?",
+        "Very Low",
+        "Very High",
+    ),
+    Scale(
+        "frustration",
+        "Frustration",
+        "How insecure, discouraged, irritated, stressed, and annoyed were you?",
+        "Very Low",
+        "Very High",
+    ),
 )
 SCALE_KEYS = tuple(scale.key for scale in SCALES)
 SCALES_BY_KEY = {scale.key: scale for scale in SCALES}

@@ -27,10 +27,17 @@ def login(request: Request, form: PostedForm, db: DbDep, settings: SettingsDep) 
     wait = limiter(request, "login", settings.joins_per_minute).hit(address)
     researcher = None if wait is not None else service.authenticate(db, username, password)
     if researcher is None:
-        error = (f"Too many attempts; try again in {wait:.0f} s." if wait is not None
-                 else "Wrong username or password.")
-        return render(request, "researchers/login.html", {"error": error, "username": username},
-                      status_code=429 if wait is not None else 400)
+        error = (
+            f"Too many attempts; try again in {wait:.0f} s."
+            if wait is not None
+            else "Wrong username or password."
+        )
+        return render(
+            request,
+            "researchers/login.html",
+            {"error": error, "username": username},
+            status_code=429 if wait is not None else 400,
+        )
     request.session.clear()
     request.session["researcher_id"] = researcher.id
     return RedirectResponse("/researcher", status_code=303)
@@ -46,5 +53,8 @@ def logout(request: Request) -> Response:
 @router.get("")
 def home(request: Request, researcher: CurrentResearcher, db: DbDep, settings: SettingsDep) -> Response:
     """Studies, their versions and who is where."""
-    return render(request, "researchers/overview.html",
-                  {"researcher": researcher, "studies": service.overview(db), "base_url": settings.base_url})
+    return render(
+        request,
+        "researchers/overview.html",
+        {"researcher": researcher, "studies": service.overview(db), "base_url": settings.base_url},
+    )

@@ -47,17 +47,30 @@ def overview(db: Session) -> list[dict[str, Any]]:
     studies = []
     for study in db.scalars(select(Study).order_by(Study.id)).all():
         version_ids = [v.id for v in study.versions]
-        participants = db.scalars(select(Participant).where(Participant.study_version_id.in_(version_ids))
-                                  .order_by(Participant.id)).all()
-        studies.append({"study": study, "versions": study.versions,
-                        "participants": [participant_row(db, p) for p in participants]})
+        participants = db.scalars(
+            select(Participant).where(Participant.study_version_id.in_(version_ids)).order_by(Participant.id)
+        ).all()
+        studies.append(
+            {
+                "study": study,
+                "versions": study.versions,
+                "participants": [participant_row(db, p) for p in participants],
+            }
+        )
     return studies
 
 
 def participant_row(db: Session, participant: Participant) -> dict[str, Any]:
     """One participant's line in the overview."""
-    session = db.scalar(select(StudySession).where(StudySession.participant_id == participant.id,
-                                                   StudySession.number == participant.session_number))
+    session = db.scalar(
+        select(StudySession).where(
+            StudySession.participant_id == participant.id, StudySession.number == participant.session_number
+        )
+    )
     runs = 0 if session is None else db.scalar(select(func.count(Run.id)).where(Run.session_id == session.id))
-    return {"participant": participant, "session": session, "runs": runs,
-            "version": db.get(StudyVersion, participant.study_version_id)}
+    return {
+        "participant": participant,
+        "session": session,
+        "runs": runs,
+        "version": db.get(StudyVersion, participant.study_version_id),
+    }

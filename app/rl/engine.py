@@ -40,8 +40,9 @@ SIMILAR_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
 class Bridge:
     """The callbacks the compiled loop makes on a cache miss."""
 
-    def __init__(self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache,
-                 native: NativeHooks | None = None) -> None:
+    def __init__(
+        self, hooks: Hooks | None, domain: DomainSpec, cache: HookCache, native: NativeHooks | None = None
+    ) -> None:
         self.hooks = hooks
         self.native = native  # holds the compiled callbacks while their addresses are in use
         self.domain = domain
@@ -77,8 +78,11 @@ class Bridge:
                 self.similar(s, a)
         except HookError as error:
             return error
-        return HookError("internal", "internal error: a compiled participant function failed "
-                         "where its Python form did not; the researcher has been notified")
+        return HookError(
+            "internal",
+            "internal error: a compiled participant function failed "
+            "where its Python form did not; the researcher has been notified",
+        )
 
     def _guard(self, method: Any, failed: Any) -> Any:
         """Wrap a callback: any exception is kept and answered with ``failed``."""
@@ -107,12 +111,20 @@ class Bridge:
         """Write the tile rows of state index ``s`` into the scratch buffer; their count."""
         keys = self._hooks().tiles(self.domain.decode(s))
         if len(keys) > MAX_TILES:
-            raise HookError("limit", f"tiles returned {len(keys)} tiles; at most {MAX_TILES}",
-                            "tiles", self._hooks()._def_line("tiles"))
+            raise HookError(
+                "limit",
+                f"tiles returned {len(keys)} tiles; at most {MAX_TILES}",
+                "tiles",
+                self._hooks()._def_line("tiles"),
+            )
         rows = {self.tile_ids.setdefault(key, len(self.tile_ids)) for key in keys}
         if len(self.tile_ids) > TILE_CAPACITY:
-            raise HookError("limit", f"tiles used more than {TILE_CAPACITY} distinct tiles",
-                            "tiles", self._hooks()._def_line("tiles"))
+            raise HookError(
+                "limit",
+                f"tiles used more than {TILE_CAPACITY} distinct tiles",
+                "tiles",
+                self._hooks()._def_line("tiles"),
+            )
         for i, row in enumerate(sorted(rows)):
             self.scratch_key[i] = row
         return len(rows)
@@ -126,8 +138,12 @@ class Bridge:
         """Write the similar pairs of (s, a) into the scratch buffers; their count."""
         best = python_pairs(self._hooks(), self.domain, s, a)
         if len(best) > MAX_PAIRS:
-            raise HookError("limit", f"similar returned {len(best)} pairs; at most {MAX_PAIRS}",
-                            "similar", self._hooks()._def_line("similar"))
+            raise HookError(
+                "limit",
+                f"similar returned {len(best)} pairs; at most {MAX_PAIRS}",
+                "similar",
+                self._hooks()._def_line("similar"),
+            )
         for i, (key, sigma) in enumerate(best.items()):
             self.scratch_key[i] = key
             self.scratch_sigma[i] = sigma
@@ -179,20 +195,33 @@ class Trainer:
         # where no other callback can clobber the scratch buffers before the answer is used,
         # and only in large spaces).
         direct_shaping = "shaping" in compiled
-        direct_similar = ("similar" in compiled and mode == RAW
-                          and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE)
-        self.cache = new_cache(domain.n_states, mode, uses_shaping and not direct_shaping,
-                               uses_similar and not direct_similar)
+        direct_similar = (
+            "similar" in compiled and mode == RAW and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE
+        )
+        self.cache = new_cache(
+            domain.n_states, mode, uses_shaping and not direct_shaping, uses_similar and not direct_similar
+        )
         rows = TILE_CAPACITY if mode == TILES else domain.n_states
-        self.learners = [new_learner(rows, domain.n_actions, spec.learner)
-                         for _ in range(domain.learners)]
+        self.learners = [new_learner(rows, domain.n_actions, spec.learner) for _ in range(domain.learners)]
         self.bridge = Bridge(hooks, domain, self.cache, native)
-        self.cfg = np.array([mode, uses_shaping, uses_similar, spec.learner.ties_random,
-                             domain.n_actions, domain.n_states, direct_shaping, direct_similar],
-                            dtype=np.int64)
+        self.cfg = np.array(
+            [
+                mode,
+                uses_shaping,
+                uses_similar,
+                spec.learner.ties_random,
+                domain.n_actions,
+                domain.n_states,
+                direct_shaping,
+                direct_similar,
+            ],
+            dtype=np.int64,
+        )
         learner = spec.learner
-        self.par = np.array([learner.alpha, learner.gamma, learner.epsilon, learner.lam,
-                             learner.trace_cutoff], dtype=np.float64)
+        self.par = np.array(
+            [learner.alpha, learner.gamma, learner.epsilon, learner.lam, learner.trace_cutoff],
+            dtype=np.float64,
+        )
         self.opts = domain.options_array(spec.options)
         self.ep = np.zeros(domain.episode_size, dtype=np.int64)
         self.stats = np.zeros(1, dtype=np.int64)
@@ -233,7 +262,17 @@ class Trainer:
 
     def _kernel(self, n_games: int, learning: bool, results: np.ndarray) -> tuple[int, int]:
         """One call of the domain's compiled loop."""
-        args = (self.cache, self.cfg, self.par, self.opts, self.bridge.addresses, self.rng,
-                results, self.stats, self.scratch_vals, self.scratch_rows)
+        args = (
+            self.cache,
+            self.cfg,
+            self.par,
+            self.opts,
+            self.bridge.addresses,
+            self.rng,
+            results,
+            self.stats,
+            self.scratch_vals,
+            self.scratch_rows,
+        )
         status, ended = self.domain.play(n_games, learning, self.ep, *self.learners, *args)
         return int(status), int(ended)

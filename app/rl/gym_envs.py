@@ -35,8 +35,9 @@ if gymnasium is not None:
             self.observation_space = spaces.MultiDiscrete([8, 8, 8, 8, 2])
             self.action_space = spaces.Discrete(soccer.N_ACTIONS)
 
-        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-                  ) -> tuple[np.ndarray, dict[str, Any]]:
+        def reset(
+            self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        ) -> tuple[np.ndarray, dict[str, Any]]:
             """Start a game; the generator is Gymnasium's np_random."""
             super().reset(seed=seed)
             state, info = self.game.reset(rng=self.np_random)
@@ -57,8 +58,9 @@ if gymnasium is not None:
             self.observation_space = spaces.Box(-19, 19, shape=(2, 4), dtype=np.int64)
             self.action_space = spaces.MultiDiscrete([pursuit.N_ACTIONS, pursuit.N_ACTIONS])
 
-        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-                  ) -> tuple[np.ndarray, dict[str, Any]]:
+        def reset(
+            self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        ) -> tuple[np.ndarray, dict[str, Any]]:
             """Place the prey and predators; the generator is Gymnasium's np_random."""
             super().reset(seed=seed)
             states, info = self.game.reset(rng=self.np_random)

@@ -91,23 +91,18 @@ def required_functions(condition: str, tile_coding: bool = False) -> tuple[str, 
     return HOOKS_OF_CONDITION[condition]
 
 
-def check_source(
-    source: str, condition: str, tile_coding: bool = False, filename: str = FILENAME
-) -> None:
+def check_source(source: str, condition: str, tile_coding: bool = False, filename: str = FILENAME) -> None:
     """Static check without running anything: syntax, required functions and parameters."""
     tree = _parse(source, filename)
     defined = {
-        node.name: node
-        for node in tree.body
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        node.name: node for node in tree.body if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
     }
     for name in required_functions(condition, tile_coding):
         node = defined.get(name)
         if node is None:
             raise _missing(name, condition)
         if isinstance(node, ast.AsyncFunctionDef):
-            raise HookError("signature", f"{name} must be a plain function, not async", name,
-                            node.lineno)
+            raise HookError("signature", f"{name} must be a plain function, not async", name, node.lineno)
         _check_arguments(name, node)
 
 
@@ -116,15 +111,15 @@ def _parse(source: str, filename: str) -> ast.Module:
     try:
         return ast.parse(source, filename=filename)
     except SyntaxError as error:
-        raise HookError("syntax", f"Syntax error: {error.msg}", None, error.lineno,
-                        short_repr((error.text or "").strip())) from None
+        raise HookError(
+            "syntax", f"Syntax error: {error.msg}", None, error.lineno, short_repr((error.text or "").strip())
+        ) from None
 
 
 def _missing(name: str, condition: str) -> HookError:
     """The error for a required function that is not there."""
     params = ", ".join(PARAMETERS[name])
-    return HookError("missing", f"The {condition} condition needs a function {name}({params})",
-                     name)
+    return HookError("missing", f"The {condition} condition needs a function {name}({params})", name)
 
 
 def _check_arguments(name: str, node: ast.FunctionDef) -> None:
@@ -174,7 +169,7 @@ class Hooks:
         """A HookError at the participant's deepest frame, with their frames only."""
         frames = participant_frames(error.__traceback__, self.filename)
         line = frames[-1].lineno if frames else self._def_line(name)
-        details = [f'line {f.lineno}, in {f.name}: {(f.line or "").strip()}' for f in frames]
+        details = [f"line {f.lineno}, in {f.name}: {(f.line or '').strip()}" for f in frames]
         message = f"{type(error).__name__} in {name}: {error}"
         return HookError(kind, message, name, line, short_repr(error), details)
 
@@ -193,9 +188,12 @@ class Hooks:
         try:
             hash(value)
         except TypeError:
-            raise self._bad("return_type", "abstract",
-                            f"abstract must return a hashable value (a tuple, int or str), "
-                            f"got {type(value).__name__}", value) from None
+            raise self._bad(
+                "return_type",
+                "abstract",
+                f"abstract must return a hashable value (a tuple, int or str), got {type(value).__name__}",
+                value,
+            ) from None
         return value
 
     def tiles(self, state: tuple[int, ...]) -> list[Hashable]:
@@ -210,8 +208,7 @@ class Hooks:
             try:
                 hash(key)
             except TypeError:
-                raise self._bad("return_type", "tiles", "each tile key must be hashable",
-                                key) from None
+                raise self._bad("return_type", "tiles", "each tile key must be hashable", key) from None
         return keys
 
     def shaping(self, state: tuple[int, ...], action: int, next_state: tuple[int, ...]) -> float:
@@ -220,12 +217,12 @@ class Hooks:
         if type(value) is float and math.isfinite(value):  # the common case, checked fast
             return value
         if isinstance(value, bool) or not _is_real(value):
-            raise self._bad("return_type", "shaping",
-                            f"shaping must return a number, got {type(value).__name__}", value)
+            raise self._bad(
+                "return_type", "shaping", f"shaping must return a number, got {type(value).__name__}", value
+            )
         number = float(value)
         if not math.isfinite(number):
-            raise self._bad("value", "shaping", f"shaping returned {number}, not a finite number",
-                            value)
+            raise self._bad("value", "shaping", f"shaping returned {number}, not a finite number", value)
         return number
 
     def similar(self, state: tuple[int, ...], action: int) -> list[tuple[tuple[int, ...], int, float]]:
@@ -234,25 +231,33 @@ class Hooks:
         if value is None:
             return []
         if isinstance(value, str | bytes | dict) or not isinstance(value, Iterable):
-            raise self._bad("return_type", "similar",
-                            "similar must return a list of (state, action, sigma) tuples", value)
+            raise self._bad(
+                "return_type", "similar", "similar must return a list of (state, action, sigma) tuples", value
+            )
         return [self._checked_pair(item) for item in _iterate(self, value)]
 
     def _checked_pair(self, item: object) -> tuple[tuple[int, ...], int, float]:
         """One (state, action, sigma) triple, validated."""
         if not isinstance(item, tuple | list) or len(item) != 3:
-            raise self._bad("return_type", "similar",
-                            "each item of similar must be a (state, action, sigma) tuple", item)
+            raise self._bad(
+                "return_type", "similar", "each item of similar must be a (state, action, sigma) tuple", item
+            )
         state, action, sigma = item
         state = tuple(state) if isinstance(state, list) else state
         if not self.rules.is_state(state):
-            raise self._bad("state", "similar",
-                            f"similar returned a state outside {self.rules.name}: "
-                            f"expected {self.rules.state_doc}", state)
+            raise self._bad(
+                "state",
+                "similar",
+                f"similar returned a state outside {self.rules.name}: expected {self.rules.state_doc}",
+                state,
+            )
         if isinstance(action, bool) or not _is_int(action) or not 0 <= action < self.rules.n_actions:
-            raise self._bad("action", "similar",
-                            f"similar returned an action outside 0-{self.rules.n_actions - 1}",
-                            action)
+            raise self._bad(
+                "action",
+                "similar",
+                f"similar returned an action outside 0-{self.rules.n_actions - 1}",
+                action,
+            )
         if isinstance(sigma, bool) or not _is_real(sigma) or not 0.0 <= float(sigma) <= 1.0:
             raise self._bad("value", "similar", "similar returned a sigma outside [0, 1]", sigma)
         return tuple(int(v) for v in state), int(action), float(sigma)
@@ -329,8 +334,13 @@ def load_hooks(
     except Exception as error:
         frames = participant_frames(error.__traceback__, filename)
         line = frames[-1].lineno if frames else None
-        raise HookError(error_kind(error), f"{type(error).__name__} while loading the file: {error}",
-                        None, line, short_repr(error)) from None
+        raise HookError(
+            error_kind(error),
+            f"{type(error).__name__} while loading the file: {error}",
+            None,
+            line,
+            short_repr(error),
+        ) from None
     for name in required_functions(condition, tile_coding):
         if not callable(namespace.get(name)):
             raise _missing(name, condition)

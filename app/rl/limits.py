@@ -38,9 +38,12 @@ class Limits:
 
     def for_repetitions(self, repetitions: int) -> Limits:
         """The limits of a run of ``repetitions`` repetitions (time and results scale, space does not)."""
-        return replace(self, cpu_seconds=self.cpu_seconds * repetitions,
-                       wall_seconds=self.wall_seconds * repetitions,
-                       result_kb=self.result_kb * repetitions)
+        return replace(
+            self,
+            cpu_seconds=self.cpu_seconds * repetitions,
+            wall_seconds=self.wall_seconds * repetitions,
+            result_kb=self.result_kb * repetitions,
+        )
 
     @property
     def total_cpu_seconds(self) -> float:
@@ -61,8 +64,9 @@ class Limits:
         """Limits from plain data; ValueError naming a missing, unknown or bad field."""
         names = {f.name for f in fields(cls)}
         if set(data) != names:
-            raise ValueError(f"limits: missing {sorted(names - set(data))}, "
-                             f"unknown {sorted(set(data) - names)}")
+            raise ValueError(
+                f"limits: missing {sorted(names - set(data))}, unknown {sorted(set(data) - names)}"
+            )
         for name, value in data.items():
             if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
                 raise ValueError(f"limits: {name} must be a positive number, not {value!r}")
@@ -76,8 +80,7 @@ def _table(path: Path) -> dict[str, Any]:
         return tomllib.load(handle)
 
 
-def limits_for(domain_id: str, procedure: str, repetitions: int = 1,
-               path: Path = LIMITS_FILE) -> Limits:
+def limits_for(domain_id: str, procedure: str, repetitions: int = 1, path: Path = LIMITS_FILE) -> Limits:
     """The limits of a run of ``procedure`` on ``domain_id`` with that many repetitions."""
     table = _table(path)
     values = dict(table["default"])

@@ -225,8 +225,11 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
     rng = np.random.default_rng(12345)
     call = wrapper.ctypes
     for _ in range(SAMPLE):
-        s, a, s2 = (int(rng.integers(domain.n_states)), int(rng.integers(domain.n_actions)),
-                    int(rng.integers(domain.n_states)))
+        s, a, s2 = (
+            int(rng.integers(domain.n_states)),
+            int(rng.integers(domain.n_actions)),
+            int(rng.integers(domain.n_states)),
+        )
         with FaultWatch():
             native = call(s, a, s2) if name == "shaping" else call(s, a)
             faulted = bool(FAULT[0])
@@ -290,8 +293,13 @@ def soccer_valid(state: Any) -> bool:
     """soccer.is_state for a tuple of five ints, compiled."""
     if len(state) != 5:
         return False
-    return (0 <= state[0] < 8 and 0 <= state[1] < 8 and 0 <= state[2] < 8
-            and 0 <= state[3] < 8 and 0 <= state[4] <= 1)
+    return (
+        0 <= state[0] < 8
+        and 0 <= state[1] < 8
+        and 0 <= state[2] < 8
+        and 0 <= state[3] < 8
+        and 0 <= state[4] <= 1
+    )
 
 
 @loop

@@ -152,15 +152,15 @@ def iter_run(
     Pursuit agent's tables are large).
     """
     count = repetitions or procedure.repetitions
-    result = RunResult(domain.id, spec.condition, procedure.name, seed, domain.lower_is_better,
-                       agent=spec.as_dict())
+    result = RunResult(
+        domain.id, spec.condition, procedure.name, seed, domain.lower_is_better, agent=spec.as_dict()
+    )
     result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
     started = time.perf_counter()
     for index, rng in enumerate(repetition_rngs(seed, first + count)[first:], start=first):
         trainers: list[Trainer] = []
         curve = []
-        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers,
-                                     compiled_hooks):
+        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers, compiled_hooks):
             curve.append(batch.score)
             yield batch
         result.curves.append(curve)

@@ -50,9 +50,13 @@ class Replay:
 
     def as_dict(self) -> dict[str, Any]:
         """The replay as plain data (the result record's ``replay``)."""
-        data: dict[str, Any] = {"domain": self.domain, "frames": self.frames,
-                                "outcome": self.outcome, "truncated": self.truncated,
-                                "moves": self.moves}
+        data: dict[str, Any] = {
+            "domain": self.domain,
+            "frames": self.frames,
+            "outcome": self.outcome,
+            "truncated": self.truncated,
+            "moves": self.moves,
+        }
         if self.error is not None:
             data["error"] = self.error
         return data
@@ -90,7 +94,7 @@ class GreedyPolicy:
         offset = int(cache.tile_off[s])
         if offset != EMPTY:
             count = int(cache.tile_pool[offset])
-            return [int(r) for r in cache.tile_pool[offset + 1: offset + 1 + count]]
+            return [int(r) for r in cache.tile_pool[offset + 1 : offset + 1 + count]]
         count = bridge.tiles(s)
         return [int(r) for r in cache.scratch_key[:count]]
 
@@ -129,17 +133,20 @@ def play_replay(trainer: Trainer, rng: np.random.Generator, max_frames: int = MA
     except HookError as error:
         moves = int(recorder.frames[-1]["t"]) if recorder.frames else 0
         where = f" (line {error.line})" if error.line else ""
-        return Replay(trainer.domain.id, recorder.frames,
-                      f"the game stopped after {plural(moves, 'move')}: {error.message}{where}",
-                      recorder.truncated, moves, error.as_dict())
+        return Replay(
+            trainer.domain.id,
+            recorder.frames,
+            f"the game stopped after {plural(moves, 'move')}: {error.message}{where}",
+            recorder.truncated,
+            moves,
+            error.as_dict(),
+        )
 
 
-def soccer_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator,
-                recorder: Recorder) -> Replay:
+def soccer_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator, recorder: Recorder) -> Replay:
     """A greedy soccer game against the hand-coded opponent (SoccerEnv's draws, in order)."""
     avoid = isinstance(options, SoccerOptions) and options.opponent_avoids_collisions
-    field = soccer.Field(*soccer.LEARNER_START, *soccer.OPPONENT_START,
-                         1 if rng.random() < 0.5 else 0)
+    field = soccer.Field(*soccer.LEARNER_START, *soccer.OPPONENT_START, 1 if rng.random() < 0.5 else 0)
     recorder.add(field.state())
     moves, reward = 0, 0
     action = policy.act(0, field.state(), rng)
@@ -148,8 +155,14 @@ def soccer_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator,
         learner_first = rng.random() < 0.5
         reward = soccer.play_turn(field, action, opp_action, learner_first)
         moves += 1
-        recorder.add(field.state(), t=moves, action=action, opp_action=opp_action,
-                     first="me" if learner_first else "opp", reward=reward)
+        recorder.add(
+            field.state(),
+            t=moves,
+            action=action,
+            opp_action=opp_action,
+            first="me" if learner_first else "opp",
+            reward=reward,
+        )
         if reward != 0 or moves >= soccer.MAX_MOVES:
             break
         action = policy.act(0, field.state(), rng)
@@ -165,8 +178,7 @@ def soccer_outcome(reward: int, moves: int) -> str:
     return f"draw after {plural(moves, 'move')}: nobody scored"
 
 
-def pursuit_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator,
-                 recorder: Recorder) -> Replay:
+def pursuit_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator, recorder: Recorder) -> Replay:
     """A greedy pursuit game of both predators (PursuitEnv's draws, in order)."""
     del options  # no Pursuit option changes a greedy game
     env = pursuit.PursuitEnv()
@@ -181,15 +193,22 @@ def pursuit_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator,
         prey = pursuit.prey_target(prey, prey_action, predators[0], predators[1])
         caught_by = move_predators(predators, actions, prey)
         iterations += 1
-        recorder.add((*predators, prey), t=iterations, actions=list(actions),
-                     prey_action=prey_action, caught_by=caught_by, reward=int(caught_by > 0))
+        recorder.add(
+            (*predators, prey),
+            t=iterations,
+            actions=list(actions),
+            prey_action=prey_action,
+            caught_by=caught_by,
+            reward=int(caught_by > 0),
+        )
         if caught_by or iterations >= pursuit.MAX_ITERATIONS:
             break
         first, second = predators
         states = pursuit.observe(first, second, prey), pursuit.observe(second, first, prey)
         actions = [policy.act(0, states[0], rng), policy.act(1, states[1], rng)]
-    return Replay(PURSUIT_ID, recorder.frames, pursuit_outcome(caught_by, iterations),
-                  recorder.truncated, iterations)
+    return Replay(
+        PURSUIT_ID, recorder.frames, pursuit_outcome(caught_by, iterations), recorder.truncated, iterations
+    )
 
 
 def move_predators(predators: list[pursuit.Cell], actions: list[int], prey: pursuit.Cell) -> int:

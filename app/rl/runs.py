@@ -67,8 +67,7 @@ class RunRequest:
             raise ValueError(f"protocol must be one of {sorted(domain.procedures)}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ValueError("seed must be a non-negative integer")
-        if self.repetitions is not None and (not isinstance(self.repetitions, int)
-                                             or self.repetitions < 1):
+        if self.repetitions is not None and (not isinstance(self.repetitions, int) or self.repetitions < 1):
             raise ValueError("repetitions must be a positive integer")
         if not isinstance(self.first_repetition, int) or self.first_repetition < 0:
             raise ValueError("first_repetition must be a non-negative integer")
@@ -79,8 +78,9 @@ class RunRequest:
         option_names = {f.name for f in fields(domain.options_type)}
         for name, value in self.options.items():
             if name not in option_names or not isinstance(value, bool):
-                raise ValueError(f"option {name!r}: expected one of {sorted(option_names)} "
-                                 "with a true/false value")
+                raise ValueError(
+                    f"option {name!r}: expected one of {sorted(option_names)} with a true/false value"
+                )
 
     def as_dict(self) -> dict[str, Any]:
         """The request as plain data (stored with every run)."""
@@ -101,26 +101,50 @@ def agent_spec(request: RunRequest, domain: DomainSpec) -> AgentSpec:
     if request.lam is not None:
         learner = learner.with_(lam=float(request.lam), trace_cutoff=1e-9)
     study_options: Any = domain.default_options()
-    return AgentSpec(request.condition.upper(), learner, replace(study_options, **request.options),
-                     tile_coding=request.tile_coding)
+    return AgentSpec(
+        request.condition.upper(),
+        learner,
+        replace(study_options, **request.options),
+        tile_coding=request.tile_coding,
+    )
 
 
 def load(request: RunRequest, domain: DomainSpec, filename: str = "agent.py") -> Hooks | None:
     """The participant's functions, checked (HookError on a mistake)."""
     if request.source is None or request.condition.upper() == "Q":
         return None
-    return load_hooks(request.source, request.condition.upper(), domain.rules,
-                      tile_coding=request.tile_coding, filename=filename)
+    return load_hooks(
+        request.source,
+        request.condition.upper(),
+        domain.rules,
+        tile_coding=request.tile_coding,
+        filename=filename,
+    )
 
 
 def error_result(request: RunRequest, domain: DomainSpec, error: HookError) -> dict[str, Any]:
     """The result of a run that ended in the participant's error."""
-    return {"type": "result", "domain": domain.id, "condition": request.condition.upper(),
-            "protocol": request.protocol, "seed": request.seed, "batches": [],
-            "average": None, "asymptotic": None, "lower_is_better": domain.lower_is_better,
-            "env_steps": 0, "q_updates": 0, "hook_calls": 0, "seconds": 0.0,
-            "error": {"kind": error.kind, "message": error.message, "line": error.line,
-                      "function": error.function}}
+    return {
+        "type": "result",
+        "domain": domain.id,
+        "condition": request.condition.upper(),
+        "protocol": request.protocol,
+        "seed": request.seed,
+        "batches": [],
+        "average": None,
+        "asymptotic": None,
+        "lower_is_better": domain.lower_is_better,
+        "env_steps": 0,
+        "q_updates": 0,
+        "hook_calls": 0,
+        "seconds": 0.0,
+        "error": {
+            "kind": error.kind,
+            "message": error.message,
+            "line": error.line,
+            "function": error.function,
+        },
+    }
 
 
 def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str, Any]]:
@@ -129,10 +153,17 @@ def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str
     trained: list[Trainer] = []
     try:
         hooks = load(request, domain, filename)
-        runner = iter_run(domain, agent_spec(request, domain), hooks,
-                          get_procedure(domain, request.protocol), request.seed,
-                          request.repetitions, request.compiled_hooks, request.first_repetition,
-                          trained if request.replay else None)
+        runner = iter_run(
+            domain,
+            agent_spec(request, domain),
+            hooks,
+            get_procedure(domain, request.protocol),
+            request.seed,
+            request.repetitions,
+            request.compiled_hooks,
+            request.first_repetition,
+            trained if request.replay else None,
+        )
         while True:
             try:
                 batch = next(runner)
@@ -155,5 +186,4 @@ def replay_of(request: RunRequest, result: RunResult, trainer: Trainer) -> dict[
 
 def batch_record(batch: Batch) -> dict[str, Any]:
     """One batch as plain data."""
-    return {"type": "batch", "repetition": batch.repetition, "games": batch.games,
-            "score": batch.score}
+    return {"type": "batch", "repetition": batch.repetition, "games": batch.games, "score": batch.score}

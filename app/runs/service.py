@@ -61,17 +61,32 @@ def source_hash(source: str | None) -> str | None:
 
 def new_run(kind: RunKind, request: RunRequest, limits: dict[str, Any], **links: Any) -> Run:
     """A queued run of ``request`` within ``limits``, with everything needed to re-run it."""
-    return Run(kind=kind.value, status=RunStatus.QUEUED.value, domain=request.domain,
-               condition=request.condition.upper(), protocol=request.protocol, seed=request.seed,
-               request=request.as_dict(), source=request.source, source_sha256=source_hash(request.source),
-               engine_version=engine_version(), limits=limits, queued_at=utcnow(), **links)
+    return Run(
+        kind=kind.value,
+        status=RunStatus.QUEUED.value,
+        domain=request.domain,
+        condition=request.condition.upper(),
+        protocol=request.protocol,
+        seed=request.seed,
+        request=request.as_dict(),
+        source=request.source,
+        source_sha256=source_hash(request.source),
+        engine_version=engine_version(),
+        limits=limits,
+        queued_at=utcnow(),
+        **links,
+    )
 
 
 def run_job(run: Run) -> Job:
     """The job that executes ``run``, with Celery time limits above the sandbox's own."""
     wall = float(run.limits["wall_seconds"]) + float(run.limits["startup_seconds"])
-    return Job(RUN_TASK, {"run_id": run.id}, soft_time_limit=wall + TASK_MARGIN_SECONDS,
-               time_limit=wall + TASK_MARGIN_SECONDS + 60)
+    return Job(
+        RUN_TASK,
+        {"run_id": run.id},
+        soft_time_limit=wall + TASK_MARGIN_SECONDS,
+        time_limit=wall + TASK_MARGIN_SECONDS + 60,
+    )
 
 
 def enqueue_run(db: Session, run: Run) -> None:
@@ -79,8 +94,9 @@ def enqueue_run(db: Session, run: Run) -> None:
     enqueue_after_commit(db, run_job(run))
 
 
-def create_test_run(db: Session, request: RunRequest, limits: dict[str, Any],
-                    session_id: int | None = None) -> Run:
+def create_test_run(
+    db: Session, request: RunRequest, limits: dict[str, Any], session_id: int | None = None
+) -> Run:
     """A participant's test run, queued; their session's earlier active run is cancelled."""
     request.check()
     if session_id is not None:
@@ -94,8 +110,7 @@ def create_test_run(db: Session, request: RunRequest, limits: dict[str, Any],
 
 def cancel_session_runs(db: Session, session_id: int) -> list[int]:
     """Cancel every active run of a participant session; their ids."""
-    ids = db.scalars(select(Run.id).where(Run.session_id == session_id,
-                                          Run.status.in_(ACTIVE))).all()
+    ids = db.scalars(select(Run.id).where(Run.session_id == session_id, Run.status.in_(ACTIVE))).all()
     for run_id in ids:
         request_cancel(db, run_id)
     return list(ids)
@@ -104,24 +119,46 @@ def cancel_session_runs(db: Session, session_id: int) -> list[int]:
 def request_cancel(db: Session, run_id: int) -> None:
     """A queued run is cancelled at once; a running one when its worker next looks (< 0.5 s)."""
     now = utcnow()
-    db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.QUEUED)
-               .values(status=RunStatus.CANCELLED.value, cancel_requested=True, finished_at=now,
-                       error_kind="cancelled", error_message=CANCELLED))
-    db.execute(update(Run).where(Run.id == run_id, Run.status == RunStatus.RUNNING)
-               .values(cancel_requested=True))
+    db.execute(
+        update(Run)
+        .where(Run.id == run_id, Run.status == RunStatus.QUEUED)
+        .values(
+            status=RunStatus.CANCELLED.value,
+            cancel_requested=True,
+            finished_at=now,
+            error_kind="cancelled",
+            error_message=CANCELLED,
+        )
+    )
+    db.execute(
+        update(Run).where(Run.id == run_id, Run.status == RunStatus.RUNNING).values(cancel_requested=True)
+    )
 
 
-def create_evaluation(db: Session, request: RunRequest, limits: dict[str, Any],
-                      repetitions: int | None = None, submission_id: int | None = None) -> Evaluation:
+def create_evaluation(
+    db: Session,
+    request: RunRequest,
+    limits: dict[str, Any],
+    repetitions: int | None = None,
+    submission_id: int | None = None,
+) -> Evaluation:
     """An evaluation of ``request``'s agent; a job fans it out into one run per repetition."""
     request.check()
     count = repetitions or request.repetitions or procedure_repetitions(request)
-    evaluation = Evaluation(status=EvaluationStatus.RUNNING.value, domain=request.domain,
-                            condition=request.condition.upper(), protocol=request.protocol,
-                            seed=request.seed, repetitions=count, request=request.as_dict(),
-                            source=request.source, source_sha256=source_hash(request.source),
-                            engine_version=engine_version(), submission_id=submission_id,
-                            result={"limits": limits})
+    evaluation = Evaluation(
+        status=EvaluationStatus.RUNNING.value,
+        domain=request.domain,
+        condition=request.condition.upper(),
+        protocol=request.protocol,
+        seed=request.seed,
+        repetitions=count,
+        request=request.as_dict(),
+        source=request.source,
+        source_sha256=source_hash(request.source),
+        engine_version=engine_version(),
+        submission_id=submission_id,
+        result={"limits": limits},
+    )
     db.add(evaluation)
     db.flush()
     enqueue_after_commit(db, Job(EVALUATE_TASK, {"evaluation_id": evaluation.id}))
@@ -155,8 +192,14 @@ def fan_out(db: Session, evaluation_id: int) -> list[int]:
     return [run.id for run in queued]
 
 
-def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_attempts: int,
-              worker_alive: Callable[[str], bool]) -> Claim | None:
+def claim_run(
+    db: Session,
+    run_id: int,
+    worker: str,
+    stale_after: float,
+    max_attempts: int,
+    worker_alive: Callable[[str], bool],
+) -> Claim | None:
     """Take the run for ``worker``; None when it is finished, cancelled or live elsewhere.
 
     A run left running by a dead worker (stale heartbeat, or a dead process on this host) is
@@ -178,12 +221,23 @@ def claim_run(db: Session, run_id: int, worker: str, stale_after: float, max_att
         fail_interrupted(db, run, run.attempt)
         return None
     # The UPDATE also refreshes ``run`` in the session: read what it needs first.
-    seen, attempt, request, limits, evaluation_id = (run.status, run.attempt + 1, run.request,
-                                                     run.limits, run.evaluation_id)
-    took = updated(db, update(Run).where(Run.id == run_id, Run.status == seen,
-                                        Run.attempt == attempt - 1, Run.cancel_requested.is_(False))
-                      .values(status=RunStatus.RUNNING.value, attempt=attempt, worker=worker,
-                              started_at=now, heartbeat_at=now))
+    seen, attempt, request, limits, evaluation_id = (
+        run.status,
+        run.attempt + 1,
+        run.request,
+        run.limits,
+        run.evaluation_id,
+    )
+    took = updated(
+        db,
+        update(Run)
+        .where(
+            Run.id == run_id, Run.status == seen, Run.attempt == attempt - 1, Run.cancel_requested.is_(False)
+        )
+        .values(
+            status=RunStatus.RUNNING.value, attempt=attempt, worker=worker, started_at=now, heartbeat_at=now
+        ),
+    )
     if took != 1:
         return None
     db.execute(delete(RunBatch).where(RunBatch.run_id == run_id))
@@ -201,20 +255,35 @@ def fail_interrupted(db: Session, run: Run, attempt: int) -> None:
     """Fail a run whose every attempt was lost with its worker."""
     evaluation_id = run.evaluation_id
     detail = f"worker {run.worker} stopped; {attempt} of {attempt} attempts lost"
-    done = updated(db, update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING,
-                                        Run.attempt == attempt)
-                      .values(status=RunStatus.FAILED.value, finished_at=utcnow(), error_kind="internal",
-                              error_message=INTERRUPTED, error_detail=detail))
+    done = updated(
+        db,
+        update(Run)
+        .where(Run.id == run.id, Run.status == RunStatus.RUNNING, Run.attempt == attempt)
+        .values(
+            status=RunStatus.FAILED.value,
+            finished_at=utcnow(),
+            error_kind="internal",
+            error_message=INTERRUPTED,
+            error_detail=detail,
+        ),
+    )
     ended(db, done, evaluation_id)
 
 
 def finish_cancelled(db: Session, run: Run) -> None:
     """End a cancel-requested run that no live worker holds."""
     evaluation_id = run.evaluation_id
-    done = updated(db, update(Run).where(Run.id == run.id, Run.status == run.status,
-                                        Run.attempt == run.attempt)
-                      .values(status=RunStatus.CANCELLED.value, finished_at=utcnow(), error_kind="cancelled",
-                              error_message=CANCELLED))
+    done = updated(
+        db,
+        update(Run)
+        .where(Run.id == run.id, Run.status == run.status, Run.attempt == run.attempt)
+        .values(
+            status=RunStatus.CANCELLED.value,
+            finished_at=utcnow(),
+            error_kind="cancelled",
+            error_message=CANCELLED,
+        ),
+    )
     ended(db, done, evaluation_id)
 
 
@@ -227,30 +296,48 @@ def ended(db: Session, done: int, evaluation_id: int | None) -> None:
 
 def owns(db: Session, run_id: int, attempt: int) -> bool:
     """Heartbeat: True while this attempt still owns the running run and no cancel is asked."""
-    done = updated(db, update(Run).where(Run.id == run_id, Run.attempt == attempt,
-                                        Run.status == RunStatus.RUNNING, Run.cancel_requested.is_(False))
-                      .values(heartbeat_at=utcnow()))
+    done = updated(
+        db,
+        update(Run)
+        .where(
+            Run.id == run_id,
+            Run.attempt == attempt,
+            Run.status == RunStatus.RUNNING,
+            Run.cancel_requested.is_(False),
+        )
+        .values(heartbeat_at=utcnow()),
+    )
     return done == 1
 
 
 def cancel_requested(db: Session, run_id: int, attempt: int) -> bool:
     """Whether this attempt should stop: cancelled, or no longer the run's owner."""
-    row = db.execute(select(Run.status, Run.attempt, Run.cancel_requested)
-                     .where(Run.id == run_id)).one_or_none()
+    row = db.execute(
+        select(Run.status, Run.attempt, Run.cancel_requested).where(Run.id == run_id)
+    ).one_or_none()
     return row is None or row.status != RunStatus.RUNNING or row.attempt != attempt or row.cancel_requested
 
 
-def record_batches(db: Session, run_id: int, attempt: int,
-                   records: Sequence[tuple[int, dict[str, Any]]]) -> bool:
+def record_batches(
+    db: Session, run_id: int, attempt: int, records: Sequence[tuple[int, dict[str, Any]]]
+) -> bool:
     """Store batches of this attempt, each with its index in its repetition, in one go (and beat
     the heart); False, storing nothing, if the attempt lost the run."""
     if not owns(db, run_id, attempt):
         return False
     stored = utcnow()
-    db.add_all(RunBatch(run_id=run_id, repetition=int(record["repetition"]), index=index,
-                        games=int(record["games"]), score=float(record["score"]),
-                        emitted_at=datetime.fromtimestamp(float(record["t"]), tz=stored.tzinfo),
-                        stored_at=stored) for index, record in records)
+    db.add_all(
+        RunBatch(
+            run_id=run_id,
+            repetition=int(record["repetition"]),
+            index=index,
+            games=int(record["games"]),
+            score=float(record["score"]),
+            emitted_at=datetime.fromtimestamp(float(record["t"]), tz=stored.tzinfo),
+            stored_at=stored,
+        )
+        for index, record in records
+    )
     return True
 
 
@@ -270,15 +357,24 @@ def finish_run(db: Session, run_id: int, attempt: int, ending: Ending) -> bool:
     error = ending.error or {}
     result = ending.result or {}
     values: dict[str, Any] = {
-        "status": ending.status.value, "finished_at": utcnow(), "sandbox": ending.sandbox,
-        "result": json_safe(ending.result), "error_kind": error.get("kind"),
-        "error_message": error.get("message"), "error_line": error.get("line"),
+        "status": ending.status.value,
+        "finished_at": utcnow(),
+        "sandbox": ending.sandbox,
+        "result": json_safe(ending.result),
+        "error_kind": error.get("kind"),
+        "error_message": error.get("message"),
+        "error_line": error.get("line"),
         "error_function": error.get("function"),
-        "error_detail": ending.detail, "average": finite(result.get("average")),
+        "error_detail": ending.detail,
+        "average": finite(result.get("average")),
         "asymptotic": finite(result.get("asymptotic")),
     }
-    done = updated(db, update(Run).where(Run.id == run_id, Run.attempt == attempt,
-                                        Run.status == RunStatus.RUNNING).values(**values))
+    done = updated(
+        db,
+        update(Run)
+        .where(Run.id == run_id, Run.attempt == attempt, Run.status == RunStatus.RUNNING)
+        .values(**values),
+    )
     return done == 1
 
 
@@ -306,16 +402,19 @@ def finish_evaluation_if_done(db: Session, evaluation_id: int) -> bool:
     evaluation = db.get(Evaluation, evaluation_id, populate_existing=True)
     if evaluation is None or evaluation.status != EvaluationStatus.RUNNING:
         return False
-    runs = db.scalars(select(Run).where(Run.evaluation_id == evaluation_id)
-                      .execution_options(populate_existing=True)).all()
+    runs = db.scalars(
+        select(Run).where(Run.evaluation_id == evaluation_id).execution_options(populate_existing=True)
+    ).all()
     if len(runs) < evaluation.repetitions or any(run.status not in FINISHED for run in runs):
         return False
     status, message = evaluation_status(runs)
     result = {**(evaluation.result or {}), **aggregate(runs)}
-    done = updated(db, update(Evaluation).where(Evaluation.id == evaluation_id,
-                                               Evaluation.status == EvaluationStatus.RUNNING)
-                      .values(status=status.value, result=result, error_message=message,
-                              finished_at=utcnow()))
+    done = updated(
+        db,
+        update(Evaluation)
+        .where(Evaluation.id == evaluation_id, Evaluation.status == EvaluationStatus.RUNNING)
+        .values(status=status.value, result=result, error_message=message, finished_at=utcnow()),
+    )
     return done == 1
 
 
@@ -327,16 +426,21 @@ def evaluation_status(runs: Sequence[Run]) -> tuple[EvaluationStatus, str | None
     if all(run.status == RunStatus.CANCELLED for run in failed):
         return EvaluationStatus.CANCELLED, f"{len(failed)} of {len(runs)} repetitions were cancelled"
     # The status is failed because of a failed repetition: name it, not an earlier cancelled one.
-    first = min((run for run in failed if run.status == RunStatus.FAILED),
-                key=lambda run: run.repetition or 0)
-    return EvaluationStatus.FAILED, (f"{len(failed)} of {len(runs)} repetitions did not succeed; "
-                                     f"repetition {first.repetition}: {first.error_message}")
+    first = min(
+        (run for run in failed if run.status == RunStatus.FAILED), key=lambda run: run.repetition or 0
+    )
+    return EvaluationStatus.FAILED, (
+        f"{len(failed)} of {len(runs)} repetitions did not succeed; "
+        f"repetition {first.repetition}: {first.error_message}"
+    )
 
 
 def aggregate(runs: Sequence[Run]) -> dict[str, Any]:
     """Mean and standard-error curves and scores over the succeeded repetitions."""
-    done = sorted((run for run in runs if run.status == RunStatus.SUCCEEDED and run.result),
-                  key=lambda run: run.repetition or 0)
+    done = sorted(
+        (run for run in runs if run.status == RunStatus.SUCCEEDED and run.result),
+        key=lambda run: run.repetition or 0,
+    )
     if not done:
         return {"repetitions_succeeded": 0}
     curves = np.array([run.result["curves"][0] for run in done if run.result], dtype=float)
@@ -346,8 +450,10 @@ def aggregate(runs: Sequence[Run]) -> dict[str, Any]:
         "games": [batch["games"] for batch in done[0].result["batches"]] if done[0].result else [],
         "mean_curve": curves.mean(axis=0).tolist(),
         "stderr_curve": standard_error(curves).tolist(),
-        "average": float(averages.mean()), "average_stderr": float(standard_error(averages)),
-        "asymptotic": float(finals.mean()), "asymptotic_stderr": float(standard_error(finals)),
+        "average": float(averages.mean()),
+        "average_stderr": float(standard_error(averages)),
+        "asymptotic": float(finals.mean()),
+        "asymptotic_stderr": float(standard_error(finals)),
         "lower_is_better": bool(done[0].result.get("lower_is_better")) if done[0].result else False,
     }
 
@@ -362,8 +468,11 @@ def standard_error(values: np.ndarray) -> Any:
 def sweep_stale_runs(db: Session, stale_after: float, max_attempts: int) -> list[int]:
     """Running runs whose worker went silent: queued again (and sent), or failed at the last attempt."""
     cutoff = utcnow() - timedelta(seconds=stale_after)
-    stale = db.scalars(select(Run).where(Run.status == RunStatus.RUNNING, Run.heartbeat_at < cutoff)
-                       .execution_options(populate_existing=True)).all()
+    stale = db.scalars(
+        select(Run)
+        .where(Run.status == RunStatus.RUNNING, Run.heartbeat_at < cutoff)
+        .execution_options(populate_existing=True)
+    ).all()
     requeued = []
     for run in stale:
         if run.cancel_requested:
@@ -372,9 +481,12 @@ def sweep_stale_runs(db: Session, stale_after: float, max_attempts: int) -> list
         if run.attempt >= max_attempts:
             fail_interrupted(db, run, run.attempt)
             continue
-        back = updated(db, update(Run).where(Run.id == run.id, Run.status == RunStatus.RUNNING,
-                                            Run.attempt == run.attempt)
-                          .values(status=RunStatus.QUEUED.value, queued_at=utcnow(), worker=None))
+        back = updated(
+            db,
+            update(Run)
+            .where(Run.id == run.id, Run.status == RunStatus.RUNNING, Run.attempt == run.attempt)
+            .values(status=RunStatus.QUEUED.value, queued_at=utcnow(), worker=None),
+        )
         if back == 1:
             enqueue_run(db, run)
             requeued.append(run.id)
@@ -387,7 +499,8 @@ def resend_waiting_runs(db: Session, older_than: float) -> list[int]:
     cutoff = utcnow() - timedelta(seconds=older_than)
     waiting = db.scalars(select(Run).where(Run.status == RunStatus.QUEUED, Run.queued_at < cutoff)).all()
     for run in waiting:
-        db.execute(update(Run).where(Run.id == run.id, Run.status == RunStatus.QUEUED)
-                   .values(queued_at=utcnow()))
+        db.execute(
+            update(Run).where(Run.id == run.id, Run.status == RunStatus.QUEUED).values(queued_at=utcnow())
+        )
         enqueue_run(db, run)
     return [run.id for run in waiting]

@@ -68,8 +68,15 @@ def make_session(db: Any) -> int:
     version = StudyVersion(study_id=study.id, number=1, definition={}, source="", sha256=name)
     db.add(version)
     db.flush()
-    participant = Participant(study_version_id=version.id, code=name[:9], token_sha256=name * 5 + "abcd",
-                              enrolment=1, group_key="g", condition_order=["QR"], order_index=0)
+    participant = Participant(
+        study_version_id=version.id,
+        code=name[:9],
+        token_sha256=name * 5 + "abcd",
+        enrolment=1,
+        group_key="g",
+        condition_order=["QR"],
+        order_index=0,
+    )
     db.add(participant)
     db.flush()
     session = StudySession(participant_id=participant.id, number=1, domain="pursuit-v1", condition="QR")

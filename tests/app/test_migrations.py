@@ -19,9 +19,25 @@ from tests.app.factories import make_batch, make_run
 
 pytestmark = pytest.mark.db
 
-TABLES = {"alembic_version", "evaluations", "runs", "run_batches", "researchers", "studies",
-          "study_versions", "participants", "consents", "demographics", "sessions", "code_snapshots",
-          "submissions", "tlx_responses", "likert_answers", "page_events", "audit_events"}
+TABLES = {
+    "alembic_version",
+    "evaluations",
+    "runs",
+    "run_batches",
+    "researchers",
+    "studies",
+    "study_versions",
+    "participants",
+    "consents",
+    "demographics",
+    "sessions",
+    "code_snapshots",
+    "submissions",
+    "tlx_responses",
+    "likert_answers",
+    "page_events",
+    "audit_events",
+}
 
 
 def current_revision(url: str) -> str | None:
@@ -96,8 +112,12 @@ def test_constraint_names_follow_the_convention(migrated_url: str) -> None:
         uniques = {uq["name"] for table in tables for uq in inspector.get_unique_constraints(table)}
         checks = {ck["name"] for table in tables for ck in inspector.get_check_constraints(table)}
         indexes = {ix["name"] for table in tables for ix in inspector.get_indexes(table)} - uniques
-        assert foreign_keys == {"fk_runs_evaluation_id_evaluations", "fk_run_batches_run_id_runs",
-                                "fk_runs_session_id_sessions", "fk_evaluations_submission_id_submissions"}
+        assert foreign_keys == {
+            "fk_runs_evaluation_id_evaluations",
+            "fk_run_batches_run_id_runs",
+            "fk_runs_session_id_sessions",
+            "fk_evaluations_submission_id_submissions",
+        }
         assert uniques == {"uq_runs_evaluation_id_repetition", "uq_run_batches_run_id_repetition_index"}
         assert checks == {"ck_evaluations_status", "ck_runs_kind", "ck_runs_status"}
         assert indexes == {

@@ -70,8 +70,13 @@ def new_test_run(db: Session, session_id: int | None = None, request: RunRequest
     return run
 
 
-def claim(db: Session, run_id: int, worker: str = "here:1", max_attempts: int = 2,
-          worker_alive: Callable[[str], bool] = alive) -> Claim | None:
+def claim(
+    db: Session,
+    run_id: int,
+    worker: str = "here:1",
+    max_attempts: int = 2,
+    worker_alive: Callable[[str], bool] = alive,
+) -> Claim | None:
     """Claim the run and commit, as the runner does."""
     claimed = service.claim_run(db, run_id, worker, STALE, max_attempts, worker_alive)
     db.commit()
@@ -92,18 +97,26 @@ def go_silent(db: Session, run_id: int, seconds: float = 2 * STALE) -> None:
 
 
 def batch_record(repetition: int = 0, score: float = 1.5, games: int = 100) -> dict[str, Any]:
-    return {"type": "batch", "repetition": repetition, "games": games, "score": score,
-            "t": utcnow().timestamp()}
+    return {
+        "type": "batch",
+        "repetition": repetition,
+        "games": games,
+        "score": score,
+        "t": utcnow().timestamp(),
+    }
 
 
 def fake_result(curve: list[float], **overrides: Any) -> dict[str, Any]:
     """A finished repetition's result, in the shape the engine's result record has."""
     batches = [{"games": 100 * (i + 1), "score": score, "stderr": 0.0} for i, score in enumerate(curve)]
-    result: dict[str, Any] = {"curves": [curve], "batches": batches,
-                              "average": float(np.mean(curve)), "asymptotic": curve[-1],
-                              "lower_is_better": False}
+    result: dict[str, Any] = {
+        "curves": [curve],
+        "batches": batches,
+        "average": float(np.mean(curve)),
+        "asymptotic": curve[-1],
+        "lower_is_better": False,
+    }
     return result | overrides
-
 
 
 class SessionIds(dict[int, int]):
@@ -130,8 +143,12 @@ def sessions(db: Session) -> SessionIds:
 def test_a_test_run_stores_everything_needed_to_run_it_again(db: Session, sessions: SessionIds) -> None:
     request = RunRequest("soccer-v1", "qr", source=SOURCE, seed=11)
     run = stored(db, new_test_run(db, session_id=sessions[5], request=request).id)
-    assert (run.kind, run.status, run.attempt, run.cancel_requested) == (RunKind.TEST, RunStatus.QUEUED, 0,
-                                                                          False)
+    assert (run.kind, run.status, run.attempt, run.cancel_requested) == (
+        RunKind.TEST,
+        RunStatus.QUEUED,
+        0,
+        False,
+    )
     assert run.request == request.as_dict()
     assert (run.domain, run.condition, run.protocol, run.seed) == ("soccer-v1", "QR", "test", 11)
     assert run.source == SOURCE
@@ -163,8 +180,9 @@ def test_no_job_is_sent_after_a_rollback(db: Session, sent: list[Job]) -> None:
     assert db.scalar(select(func.count()).select_from(Run)) == 0
 
 
-def test_an_invalid_request_is_refused_and_cancels_nothing(db: Session, sessions: SessionIds,
-                                                           sent: list[Job]) -> None:
+def test_an_invalid_request_is_refused_and_cancels_nothing(
+    db: Session, sessions: SessionIds, sent: list[Job]
+) -> None:
     first = new_test_run(db, session_id=sessions[1])
     with pytest.raises(ValueError, match="needs the participant's source"):
         service.create_test_run(db, RunRequest("soccer-v1", "QR"), LIMITS, session_id=sessions[1])
@@ -279,8 +297,11 @@ def test_a_run_lost_at_its_last_attempt_is_failed_not_left_running(db: Session) 
     go_silent(db, run.id)
     assert claim(db, run.id, worker="host:2", max_attempts=1) is None
     now = stored(db, run.id)
-    assert (now.status, now.error_kind, now.error_message) == (RunStatus.FAILED, "internal",
-                                                               service.INTERRUPTED)
+    assert (now.status, now.error_kind, now.error_message) == (
+        RunStatus.FAILED,
+        "internal",
+        service.INTERRUPTED,
+    )
     assert now.error_detail is not None and "host:1" in now.error_detail and "1 of 1" in now.error_detail
     assert now.finished_at is not None
 
@@ -359,15 +380,23 @@ def test_an_old_attempt_can_write_nothing_after_a_takeover(db: Session) -> None:
     assert not service.finish_run(db, run.id, old.attempt, Ending(RunStatus.SUCCEEDED, fake_result([1.0])))
     db.commit()
     now = stored(db, run.id)
-    assert (now.status, now.attempt, now.result, batch_count(db, run.id)) == (RunStatus.RUNNING, new.attempt,
-                                                                              None, 0)
+    assert (now.status, now.attempt, now.result, batch_count(db, run.id)) == (
+        RunStatus.RUNNING,
+        new.attempt,
+        None,
+        0,
+    )
 
 
 def test_finish_run_stores_the_result_and_its_scores(db: Session) -> None:
     run = new_test_run(db)
     result = fake_result([1.0, 2.0, 4.0])
-    assert service.finish_run(db, run.id, claimed(db, run.id).attempt,
-                              Ending(RunStatus.SUCCEEDED, result, sandbox="bubblewrap 0.8.0"))
+    assert service.finish_run(
+        db,
+        run.id,
+        claimed(db, run.id).attempt,
+        Ending(RunStatus.SUCCEEDED, result, sandbox="bubblewrap 0.8.0"),
+    )
     db.commit()
     now = stored(db, run.id)
     assert (now.status, now.result, now.sandbox) == (RunStatus.SUCCEEDED, result, "bubblewrap 0.8.0")
@@ -389,8 +418,12 @@ def test_non_finite_scores_are_stored_as_null(db: Session) -> None:
 
 def test_finish_run_stores_the_participants_error_and_the_platform_detail(db: Session) -> None:
     run = new_test_run(db)
-    error = {"kind": "exception", "message": "ZeroDivisionError: division by zero", "line": 3,
-             "function": "shaping"}
+    error = {
+        "kind": "exception",
+        "message": "ZeroDivisionError: division by zero",
+        "line": 3,
+        "function": "shaping",
+    }
     ending = Ending(RunStatus.FAILED, error=error, detail="Traceback ...")
     assert service.finish_run(db, run.id, claimed(db, run.id).attempt, ending)
     db.commit()
@@ -434,8 +467,11 @@ def test_the_sweep_fails_a_stale_run_at_its_last_attempt(db: Session, sent: list
     assert service.sweep_stale_runs(db, STALE, max_attempts=1) == []
     db.commit()
     now = stored(db, run.id)
-    assert (now.status, now.error_kind, now.error_message) == (RunStatus.FAILED, "internal",
-                                                               service.INTERRUPTED)
+    assert (now.status, now.error_kind, now.error_message) == (
+        RunStatus.FAILED,
+        "internal",
+        service.INTERRUPTED,
+    )
     assert now.error_detail is not None and "host:1" in now.error_detail
     assert sent == []
 
@@ -479,8 +515,9 @@ def test_running_runs_are_not_resent(db: Session) -> None:
 def evaluation(db: Session, repetitions: int | None = 3) -> Evaluation:
     """A committed evaluation of the baseline Soccer agent, for a submission."""
     request = RunRequest("soccer-v1", "Q", protocol="evaluate", seed=3)
-    made = service.create_evaluation(db, request, EVALUATE_LIMITS, repetitions=repetitions,
-                                     submission_id=make_submission(db))
+    made = service.create_evaluation(
+        db, request, EVALUATE_LIMITS, repetitions=repetitions, submission_id=make_submission(db)
+    )
     db.commit()
     return made
 
@@ -493,8 +530,13 @@ def fanned_out(db: Session, repetitions: int = 3) -> tuple[int, list[int]]:
     return made.id, ids
 
 
-def end(db: Session, run_id: int, status: RunStatus, result: dict[str, Any] | None = None,
-        message: str | None = None) -> None:
+def end(
+    db: Session,
+    run_id: int,
+    status: RunStatus,
+    result: dict[str, Any] | None = None,
+    message: str | None = None,
+) -> None:
     """Run a repetition to the given end, as a worker would."""
     if status == RunStatus.CANCELLED:
         service.request_cancel(db, run_id)
@@ -603,8 +645,9 @@ def test_a_failed_repetition_fails_the_evaluation_and_names_itself(db: Session) 
     db.commit()
     made = stored_evaluation(db, evaluation_id)
     assert made.status == EvaluationStatus.FAILED
-    assert made.error_message == ("2 of 3 repetitions did not succeed; "
-                                  "repetition 1: NameError: name 'x' is not defined")
+    assert made.error_message == (
+        "2 of 3 repetitions did not succeed; repetition 1: NameError: name 'x' is not defined"
+    )
     assert made.result is not None
     assert (made.result["repetitions_succeeded"], made.result["average"]) == (1, 4.0)
     assert (made.result["average_stderr"], made.result["stderr_curve"]) == (0.0, [0.0, 0.0])
@@ -618,8 +661,10 @@ def test_an_evaluation_whose_other_repetitions_were_cancelled_is_cancelled(db: S
     assert service.finish_evaluation_if_done(db, evaluation_id)
     db.commit()
     made = stored_evaluation(db, evaluation_id)
-    assert (made.status, made.error_message) == (EvaluationStatus.CANCELLED,
-                                                 "2 of 3 repetitions were cancelled")
+    assert (made.status, made.error_message) == (
+        EvaluationStatus.CANCELLED,
+        "2 of 3 repetitions were cancelled",
+    )
 
 
 def test_an_evaluation_with_no_succeeded_repetition_has_no_scores(db: Session) -> None:

@@ -23,8 +23,15 @@ from tests.worker.cluster import Cluster, cluster, free_port, wait_until
 playwright_api = pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-sync",
-                 "--disable-component-update", "--no-first-run", "--disable-quic"]
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-sync",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-quic",
+]
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"
 SCALES = ("mental", "physical", "temporal", "performance", "effort", "frustration")
 RUN_POINTS = """() => Array.from(document.getElementById('plot').data || [])
@@ -36,8 +43,14 @@ class Server:
 
     def __init__(self, app: object) -> None:
         self.port = free_port()
-        self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port,  # type: ignore[arg-type]
-                                                    log_level="warning"))
+        self.server = uvicorn.Server(
+            uvicorn.Config(
+                app,
+                host="127.0.0.1",
+                port=self.port,  # type: ignore[arg-type]
+                log_level="warning",
+            )
+        )
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
     @property
@@ -55,8 +68,9 @@ class Server:
 
 
 @pytest.fixture
-def platform(tmp_path: Path, database_url: str,
-             monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Cluster, Server]]:
+def platform(
+    tmp_path: Path, database_url: str, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[tuple[Cluster, Server]]:
     """A worker, and the web app on the same database."""
     if not Path(CHROMIUM).exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
@@ -76,7 +90,7 @@ def browser() -> Iterator[object]:
 
 
 def remaining_seconds(countdown: str) -> int:
-    """"mm:ss" (or "h:mm:ss") in seconds."""
+    """ "mm:ss" (or "h:mm:ss") in seconds."""
     total = 0
     for part in countdown.strip().split(":"):
         total = total * 60 + int(part)

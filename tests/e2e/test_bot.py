@@ -22,8 +22,11 @@ pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox]
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"
 GOOD = {"QA": "qa_relative.py", "QR": "qr_toward_prey.py", "QS": "qs_symmetry.py"}
 FAILS_AT_LINE_3 = "def {name}(*args):\n    values = [1, 2]\n    return values[5]\n"
-FUNCTIONS = {"QA": "abstract(state)", "QR": "shaping(state, action, next_state)",
-             "QS": "similar(state, action)"}
+FUNCTIONS = {
+    "QA": "abstract(state)",
+    "QR": "shaping(state, action, next_state)",
+    "QS": "similar(state, action)",
+}
 
 
 @pytest.fixture
@@ -67,8 +70,11 @@ def finish_questionnaires(bot: Bot, answers: dict[str, str]) -> None:
 def open_next_session(group: Cluster, participant_id: int, number: int) -> None:
     """A week passes: the session's opening moves into the past."""
     with group.sessions() as db, db.begin():
-        session = db.scalar(select(StudySession).where(StudySession.participant_id == participant_id,
-                                                       StudySession.number == number))
+        session = db.scalar(
+            select(StudySession).where(
+                StudySession.participant_id == participant_id, StudySession.number == number
+            )
+        )
         assert session is not None and session.opens_at is not None
         assert session.opens_at - utcnow() > timedelta(days=6.9), "the gate is a week"
         session.opens_at = utcnow() - timedelta(seconds=1)
@@ -112,8 +118,13 @@ def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> N
     assert [run["status"] for run in bot.editor_data()["runs"]] == ["failed", "succeeded"]
     assert bot.api("POST", "/api/editor/submit", {"source": good, "seq": 5}).json()["redirect"] == "/s/tlx"
     bot.open("/s/")
-    finish_questionnaires(bot, {f"tlx_{key}": "50" for key in
-                                ("mental", "physical", "temporal", "performance", "effort", "frustration")})
+    finish_questionnaires(
+        bot,
+        {
+            f"tlx_{key}": "50"
+            for key in ("mental", "physical", "temporal", "performance", "effort", "frustration")
+        },
+    )
     assert bot.path == "/s/wait"
     assert bot.open("/s/editor").url.path == "/s/wait", "the gate holds"
 
@@ -124,8 +135,11 @@ def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> N
     assert bot.editor_data()["session"]["condition"] == order[1]
     bot.api("POST", "/api/editor/save", {"source": "# unfinished\n", "seq": 1})
     with group.sessions() as db, db.begin():
-        session = db.scalar(select(StudySession).where(StudySession.participant_id == participant_id,
-                                                       StudySession.number == 2))
+        session = db.scalar(
+            select(StudySession).where(
+                StudySession.participant_id == participant_id, StudySession.number == 2
+            )
+        )
         assert session is not None
         session.deadline_at = utcnow() - timedelta(minutes=1)
     assert len(sweep_deadlines(group.sessions)) == 1
@@ -144,10 +158,16 @@ def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> N
     assert bot.open("/s/editor").url.path == "/s/done"
 
     with group.sessions() as db:
-        submissions = db.scalars(select(Submission).join(StudySession)
-                                 .where(StudySession.participant_id == participant_id)
-                                 .order_by(StudySession.number)).all()
+        submissions = db.scalars(
+            select(Submission)
+            .join(StudySession)
+            .where(StudySession.participant_id == participant_id)
+            .order_by(StudySession.number)
+        ).all()
         assert [(s.automatic, s.source) for s in submissions] == [
-            (False, good), (True, "# unfinished\n"), (False, "# last\n")]
+            (False, good),
+            (True, "# unfinished\n"),
+            (False, "# last\n"),
+        ]
         ratings = db.scalars(select(TlxResponse.mental).order_by(TlxResponse.id)).all()
         assert ratings == [50, None, 100]

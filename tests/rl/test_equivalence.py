@@ -103,9 +103,7 @@ def test_soccer_kernel_potential_matches():
         assert sk.potential(ep, False, rng) == soccer.potential(state)
         if state[4]:
             row = soccer.GOAL_ROWS[0] if np.random.default_rng(index).random() < 0.5 else 4
-            assert sk.potential(ep, True, np.random.default_rng(index)) == soccer.potential(
-                state, row
-            )
+            assert sk.potential(ep, True, np.random.default_rng(index)) == soccer.potential(state, row)
 
 
 # --- pursuit ---------------------------------------------------------------------------
@@ -167,10 +165,14 @@ def test_pursuit_kernel_prey_matches_on_crowded_boards():
     ep = np.zeros(pk.EP_SIZE, dtype=np.int64)
     for trial in range(3000):
         prey = (int(gen.integers(0, 20)), int(gen.integers(0, 20)))
-        p1 = (min(max(prey[0] + int(gen.integers(-1, 2)), 0), 19),
-              min(max(prey[1] + int(gen.integers(-1, 2)), 0), 19))
-        p2 = (min(max(prey[0] + int(gen.integers(-2, 3)), 0), 19),
-              min(max(prey[1] + int(gen.integers(-2, 3)), 0), 19))
+        p1 = (
+            min(max(prey[0] + int(gen.integers(-1, 2)), 0), 19),
+            min(max(prey[1] + int(gen.integers(-1, 2)), 0), 19),
+        )
+        p2 = (
+            min(max(prey[0] + int(gen.integers(-2, 3)), 0), 19),
+            min(max(prey[1] + int(gen.integers(-2, 3)), 0), 19),
+        )
         if len({prey, p1, p2}) < 3:
             continue
         ep[pk.PREY_X : pk.P2_Y + 1] = (*prey, *p1, *p2)
@@ -199,9 +201,15 @@ def curve(domain, spec, procedure, seed, hooks=None, repetitions=None):
     ("domain", "spec", "procedure"),
     [
         (SOCCER, SOCCER_Q, Procedure("t", 200, 50, 300)),
-        (SOCCER, AgentSpec("Q", SOCCER_LEARNER, SoccerOptions(random_goal_potential=True,
-                                                              opponent_avoids_collisions=True)),
-         Procedure("t", 100, 50, 100)),
+        (
+            SOCCER,
+            AgentSpec(
+                "Q",
+                SOCCER_LEARNER,
+                SoccerOptions(random_goal_potential=True, opponent_avoids_collisions=True),
+            ),
+            Procedure("t", 100, 50, 100),
+        ),
         (PURSUIT, PURSUIT_Q, Procedure("t", 20, 10, 0)),
         (PURSUIT, PURSUIT_Q, Procedure("t", 10, 5, 5)),
     ],
@@ -234,8 +242,7 @@ def test_repetitions_do_not_depend_on_the_count():
     assert len(three.curves) == 3 and three.curves[1] != three.curves[2]
 
 
-@pytest.mark.parametrize(("domain", "spec", "games"), [(SOCCER, SOCCER_Q, 300),
-                                                       (PURSUIT, PURSUIT_Q, 15)])
+@pytest.mark.parametrize(("domain", "spec", "games"), [(SOCCER, SOCCER_Q, 300), (PURSUIT, PURSUIT_Q, 15)])
 def test_trainer_tables_are_identical_for_a_seed(domain, spec, games):
     a = Trainer(domain, spec, None, np.random.default_rng(21))
     b = Trainer(domain, spec, None, np.random.default_rng(21))

@@ -63,8 +63,7 @@ def test_indentation_error_is_a_syntax_error():
 
 @pytest.mark.parametrize(
     ("condition", "name"),
-    [("QA", "abstract"), ("QR", "shaping"), ("QS", "similar"), ("QRS", "shaping"),
-     ("QRS", "similar")],
+    [("QA", "abstract"), ("QR", "shaping"), ("QS", "similar"), ("QRS", "shaping"), ("QRS", "similar")],
 )
 def test_missing_function(condition, name):
     others = {
@@ -79,8 +78,7 @@ def test_missing_function(condition, name):
 
 
 def test_missing_tiles_function():
-    error = error_of(lambda: check_source("def abstract(state):\n    return 0\n", "QA",
-                                          tile_coding=True))
+    error = error_of(lambda: check_source("def abstract(state):\n    return 0\n", "QA", tile_coding=True))
     assert (error.kind, error.function) == ("missing", "tiles")
 
 
@@ -118,9 +116,13 @@ def test_wrong_signature(condition, header):
 
 @pytest.mark.parametrize(
     "header",
-    ["def similar(state, action, extra=1):", "def similar(*args):",
-     "def similar(state, *rest):", "def similar(s, a, *, key=None):",
-     "def similar(state, action, /):"],
+    [
+        "def similar(state, action, extra=1):",
+        "def similar(*args):",
+        "def similar(state, *rest):",
+        "def similar(s, a, *, key=None):",
+        "def similar(state, action, /):",
+    ],
 )
 def test_acceptable_signatures(header):
     check_source(f"{header}\n    return []\n", "QS")
@@ -291,13 +293,13 @@ def test_shaping_wrong_return_type(value):
     assert error.value == repr(value)
 
 
-@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf"), np.float64("nan"),
-                                   np.float32("inf")])
+@pytest.mark.parametrize(
+    "value", [float("nan"), float("inf"), -float("inf"), np.float64("nan"), np.float32("inf")]
+)
 def test_shaping_not_finite(value):
     hooks = shaping_returning(value)
     error = error_of(lambda: hooks.shaping(START, 0, START))
-    assert (error.kind, error.function, error.line) == ("value", "shaping",
-                                                        line_of(SHAPING, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(SHAPING, "# DEF"))
 
 
 @pytest.mark.parametrize("value", [0, -3, 0.25, np.float32(0.5), np.int64(2), 1e300])
@@ -321,25 +323,31 @@ def similar_returning(items, domain=SOCCER):
     return hooks
 
 
-@pytest.mark.parametrize("sigma", [1.5, -0.1, 1.0000001, float("nan"), float("inf"), "0.5",
-                                   None, True])
+@pytest.mark.parametrize("sigma", [1.5, -0.1, 1.0000001, float("nan"), float("inf"), "0.5", None, True])
 def test_sigma_outside_0_1(sigma):
     hooks = similar_returning([(START, 0, sigma)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("value", "similar",
-                                                        line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "similar", line_of(SIMILAR, "# DEF"))
 
 
 @pytest.mark.parametrize(
     "state",
-    [(8, 0, 0, 0, 0), (0, -1, 0, 0, 0), (0, 0, 0, 0, 2), (0, 0, 0, 0), (0, 0, 0, 0, 0, 0),
-     (0.0, 0, 0, 0, 0), "state", 5, None],
+    [
+        (8, 0, 0, 0, 0),
+        (0, -1, 0, 0, 0),
+        (0, 0, 0, 0, 2),
+        (0, 0, 0, 0),
+        (0, 0, 0, 0, 0, 0),
+        (0.0, 0, 0, 0, 0),
+        "state",
+        5,
+        None,
+    ],
 )
 def test_similar_state_outside_the_domain(state):
     hooks = similar_returning([(START, 1, 0.5), (state, 0, 0.5)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("state", "similar",
-                                                        line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("state", "similar", line_of(SIMILAR, "# DEF"))
 
 
 def test_similar_state_outside_pursuit():
@@ -354,16 +362,14 @@ def test_similar_state_outside_pursuit():
 def test_similar_action_outside_0_4(action):
     hooks = similar_returning([(START, action, 0.5)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("action", "similar",
-                                                        line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("action", "similar", line_of(SIMILAR, "# DEF"))
 
 
 @pytest.mark.parametrize("item", ["abc", 5, None, (START, 0), (START, 0, 0.5, 1), {1, 2, 3}])
 def test_similar_item_not_a_triple(item):
     hooks = similar_returning([item])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("return_type", "similar",
-                                                        line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("return_type", "similar", line_of(SIMILAR, "# DEF"))
 
 
 @pytest.mark.parametrize("value", ["abc", 5, {"a": 1}, 0.5])
@@ -395,8 +401,7 @@ def test_abstract_unhashable(value):
     hooks = load(ABSTRACT, "QA")
     hooks.namespace["VALUE"] = value
     error = error_of(lambda: hooks.abstract(START))
-    assert (error.kind, error.function, error.line) == ("return_type", "abstract",
-                                                        line_of(ABSTRACT, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("return_type", "abstract", line_of(ABSTRACT, "# DEF"))
 
 
 def test_abstract_accepts_hashables():
@@ -447,8 +452,7 @@ def test_training_raises_nan_shaping():
             return float("nan") if next_state[4] == 0 else 0.0
     """)
     error = train(source, "QR")
-    assert (error.kind, error.function, error.line) == ("value", "shaping",
-                                                        line_of(source, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(source, "# DEF"))
 
 
 def test_training_raises_string_shaping():
@@ -496,8 +500,7 @@ def test_training_raises_from_a_qrs_agent_in_pursuit():
     assert (error.kind, error.function) == ("state", "similar")
     source = source.replace("return 0.0", "return 1 / 0  # RAISE").replace("py + 100", "py")
     error = train(source, "QRS", PURSUIT, games=2)
-    assert (error.kind, error.function, error.line) == ("exception", "shaping",
-                                                        line_of(source, "# RAISE"))
+    assert (error.kind, error.function, error.line) == ("exception", "shaping", line_of(source, "# RAISE"))
 
 
 def test_greedy_test_games_do_not_call_the_hooks():

@@ -10,7 +10,7 @@ from app.rl.hooks import HookError, load_hooks
 from app.rl.native import FaultWatch
 from app.rl.protocols import Procedure, run_procedure
 
-EARLY_RETURN = '''
+EARLY_RETURN = """
 from app.rl.domains.pursuit import is_state, mirror_x, MIRROR_X_ACTION
 
 def similar(state, action):
@@ -21,16 +21,16 @@ def similar(state, action):
     if is_state(flipped):
         pairs.append((flipped, MIRROR_X_ACTION[action], 0.9))
     return pairs
-'''
+"""
 
-RAISES_SOMETIMES = '''
+RAISES_SOMETIMES = """
 def similar(state, action):
     if state == (1, 1, 1, 1):
         raise ValueError("not this one")
     return [((0, 0, 1, 1), action, 0.5)]
-'''
+"""
 
-GLOBAL_LIST = '''
+GLOBAL_LIST = """
 STEPS = [(1, 0), (0, 1)]
 
 def shaping(state, action, next_state):
@@ -38,7 +38,7 @@ def shaping(state, action, next_state):
     for dx, dy in STEPS:
         total += dx * state[2] + dy * state[3]
     return total / 100.0
-'''
+"""
 
 
 def pursuit():
@@ -86,9 +86,20 @@ def test_a_compiled_function_that_raises_reports_the_participants_line():
         learner, cache = trainer.learners[0], trainer.cache
         s = domain.encode((1, 1, 1, 1))
         with FaultWatch():
-            status = kernels.td_update(learner, cache, trainer.cfg, trainer.par, s, 0, 0.0, s,
-                                       False, trainer.scratch_vals, trainer.scratch_rows,
-                                       trainer.bridge.addresses)
+            status = kernels.td_update(
+                learner,
+                cache,
+                trainer.cfg,
+                trainer.par,
+                s,
+                0,
+                0.0,
+                s,
+                False,
+                trainer.scratch_vals,
+                trainer.scratch_rows,
+                trainer.bridge.addresses,
+            )
         assert status == kernels.FAILED
         raise trainer.bridge.explain_fault(cache.fault)
     assert caught.value.kind == "exception"

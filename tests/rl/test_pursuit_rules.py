@@ -173,7 +173,8 @@ def crowded(draw):
     """Prey and predators on neighbouring cells, so blocking happens often."""
     prey = draw(cell)
     near = st.tuples(st.integers(-1, 1), st.integers(-1, 1)).map(
-        lambda d: (min(max(prey[0] + d[0], 0), SIZE - 1), min(max(prey[1] + d[1], 0), SIZE - 1)))
+        lambda d: (min(max(prey[0] + d[0], 0), SIZE - 1), min(max(prey[1] + d[1], 0), SIZE - 1))
+    )
     p1 = draw(near.filter(lambda c: c != prey))
     p2 = draw(near.filter(lambda c: c not in (prey, p1)))
     return [prey, p1, p2]
@@ -219,16 +220,17 @@ def test_prey_greedy_choice_is_the_brute_force_maximum():
         flat = gen.choice(SIZE * SIZE, size=3, replace=False)
         prey, p1, p2 = [(int(i) % SIZE, int(i) // SIZE) for i in flat]
         if gen.random() < 0.5:  # crowd them so blocking and walls matter
-            p1 = (min(max(prey[0] + int(gen.integers(-2, 3)), 0), SIZE - 1),
-                  min(max(prey[1] + int(gen.integers(-2, 3)), 0), SIZE - 1))
+            p1 = (
+                min(max(prey[0] + int(gen.integers(-2, 3)), 0), SIZE - 1),
+                min(max(prey[1] + int(gen.integers(-2, 3)), 0), SIZE - 1),
+            )
             if p1 in (prey, p2):
                 continue
         if gen.random() < 0.4:  # predators symmetric about the prey: exact ties
             p2 = (2 * prey[0] - p1[0], 2 * prey[1] - p1[1])
             if not pursuit.in_bounds(*p2) or p2 in (prey, p1):
                 continue
-        values = {a: distance_sum(pursuit.prey_target(prey, a, p1, p2), p1, p2)
-                  for a in pursuit.ACTIONS}
+        values = {a: distance_sum(pursuit.prey_target(prey, a, p1, p2), p1, p2) for a in pursuit.ACTIONS}
         best = max(values.values())
         maxima = {a for a, v in values.items() if v >= best - 1e-9}
         chosen = set()
@@ -248,8 +250,10 @@ def test_prey_flees_in_a_known_case():
     rng = FakeRng(0.5, 0.0)
     assert pursuit.prey_action((10, 10), (8, 10), (9, 9), rng) == RIGHT  # type: ignore[arg-type]
     # Cornered at (0, 0) by predators at (1, 0) and (0, 1): nothing beats staying.
-    prey_stays = {pursuit.prey_action((0, 0), (1, 0), (0, 1), FakeRng(0.5, u))  # type: ignore[arg-type]
-                  for u in (0.0, 0.3, 0.6, 0.9)}
+    prey_stays = {
+        pursuit.prey_action((0, 0), (1, 0), (0, 1), FakeRng(0.5, u))  # type: ignore[arg-type]
+        for u in (0.0, 0.3, 0.6, 0.9)
+    }
     assert {pursuit.prey_target((0, 0), a, (1, 0), (0, 1)) for a in prey_stays} == {(0, 0)}
 
 
@@ -329,8 +333,17 @@ def test_encode_extremes():
 
 
 @pytest.mark.parametrize(
-    "bad", [(20, 0, 0, 0), (0, -20, 0, 0), (0, 0, 0), (0, 0, 0, 0, 0), (0.0, 0, 0, 0),
-            (False, 0, 0, 0), [0, 0, 0, 0], None]
+    "bad",
+    [
+        (20, 0, 0, 0),
+        (0, -20, 0, 0),
+        (0, 0, 0),
+        (0, 0, 0, 0, 0),
+        (0.0, 0, 0, 0),
+        (False, 0, 0, 0),
+        [0, 0, 0, 0],
+        None,
+    ],
 )
 def test_is_state_rejects(bad):
     assert not pursuit.is_state(bad)
@@ -387,13 +400,18 @@ def test_rotate_action_is_consistent_with_rotate(cells, a, k):
     after = pursuit.observe(pursuit.moved(me, a), other, prey)
     turned = [turn_k(c) for c in cells]
     assert pursuit.observe(*turned) == pursuit.rotate(state, k)
-    turned_after = pursuit.observe(pursuit.moved(turned[0], pursuit.rotate_action(a, k)),
-                                   turned[1], turned[2])
+    turned_after = pursuit.observe(
+        pursuit.moved(turned[0], pursuit.rotate_action(a, k)), turned[1], turned[2]
+    )
     assert turned_after == pursuit.rotate(after, k)
 
 
-@given(three_cells.filter(lambda cs: all(2 <= v <= SIZE - 3 for c in cs for v in c)),
-       action, st.integers(-1, 1), st.integers(-1, 1))
+@given(
+    three_cells.filter(lambda cs: all(2 <= v <= SIZE - 3 for c in cs for v in c)),
+    action,
+    st.integers(-1, 1),
+    st.integers(-1, 1),
+)
 def test_rotate_action_away_from_walls(cells, a, sx, sy):
     # Away from walls the rotated move gives the rotated state wherever the three stand:
     # put them at the turned offsets around a shifted copy of ``me``.
@@ -428,8 +446,10 @@ def test_mirror_action_tables_are_involutions():
 def test_mirror_actions_are_consistent_with_the_mirrors(cells, a):
     me, other, prey = cells
     after = pursuit.observe(pursuit.moved(me, a), other, prey)
-    for flip, mirror, table in ((flip_x, pursuit.mirror_x, pursuit.MIRROR_X_ACTION),
-                                (flip_y, pursuit.mirror_y, pursuit.MIRROR_Y_ACTION)):
+    for flip, mirror, table in (
+        (flip_x, pursuit.mirror_x, pursuit.MIRROR_X_ACTION),
+        (flip_y, pursuit.mirror_y, pursuit.MIRROR_Y_ACTION),
+    ):
         f = [flip(c) for c in cells]
         assert pursuit.observe(*f) == mirror(pursuit.observe(me, other, prey))
         assert pursuit.observe(pursuit.moved(f[0], table[a]), f[1], f[2]) == mirror(after)

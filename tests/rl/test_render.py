@@ -22,8 +22,7 @@ from app.rl.render import (
 SVG = "{http://www.w3.org/2000/svg}"
 
 coord = st.integers(0, soccer.WIDTH - 1)
-soccer_states = st.tuples(coord, coord, coord, coord, st.integers(0, 1)).filter(
-    lambda s: s[:2] != s[2:4])
+soccer_states = st.tuples(coord, coord, coord, coord, st.integers(0, 1)).filter(lambda s: s[:2] != s[2:4])
 cell = st.tuples(st.integers(0, pursuit.SIZE - 1), st.integers(0, pursuit.SIZE - 1))
 pursuit_positions = st.lists(cell, min_size=3, max_size=3, unique=True)
 
@@ -87,12 +86,26 @@ def test_a_goal_puts_the_ball_in_the_goal_it_went_into() -> None:
 
 
 def test_a_frame_is_plain_data_with_action_names_and_its_extras() -> None:
-    frame = frame_of("soccer-v1", (1, 4, 6, 3, 0), t=2, action=soccer.RIGHT, opp_action=soccer.UP,
-                     first="opp", reward=0)
-    assert frame == {"t": 2, "me": [1, 4], "opp": [6, 3], "ball": "opp", "action": "RIGHT",
-                     "opp_action": "UP", "first": "opp", "reward": 0}
-    chase = frame_of("pursuit", ((0, 0), (5, 5), (3, 3)), t=1, actions=[pursuit.STAY, pursuit.LEFT],
-                     prey_action=pursuit.DOWN)
+    frame = frame_of(
+        "soccer-v1", (1, 4, 6, 3, 0), t=2, action=soccer.RIGHT, opp_action=soccer.UP, first="opp", reward=0
+    )
+    assert frame == {
+        "t": 2,
+        "me": [1, 4],
+        "opp": [6, 3],
+        "ball": "opp",
+        "action": "RIGHT",
+        "opp_action": "UP",
+        "first": "opp",
+        "reward": 0,
+    }
+    chase = frame_of(
+        "pursuit",
+        ((0, 0), (5, 5), (3, 3)),
+        t=1,
+        actions=[pursuit.STAY, pursuit.LEFT],
+        prey_action=pursuit.DOWN,
+    )
     assert chase["actions"] == ["STAY", "LEFT"] and chase["prey_action"] == "DOWN"
     assert json.loads(json.dumps(chase)) == chase
     with pytest.raises(ValueError, match="chess"):
@@ -105,10 +118,13 @@ def test_a_title_is_escaped_and_stays_readable() -> None:
     assert title is not None and title.text == 'Me & "them" <3'
 
 
-@pytest.mark.parametrize(("domain", "count", "kinds"), [
-    ("soccer", 5, {"learner": 1, "opponent": 1, "ball": 1}),
-    ("pursuit-v1", 6, {"predator": 2, "prey": 1}),
-])
+@pytest.mark.parametrize(
+    ("domain", "count", "kinds"),
+    [
+        ("soccer", 5, {"learner": 1, "opponent": 1, "ball": 1}),
+        ("pursuit-v1", 6, {"predator": 2, "prey": 1}),
+    ],
+)
 def test_tutorial_pictures_are_captioned_well_formed_svgs_of_legal_positions(domain, count, kinds) -> None:
     pictures = tutorial_pictures(domain)
     assert len(pictures) == count

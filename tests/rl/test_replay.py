@@ -31,14 +31,21 @@ class FakeRng:
         return self.values.pop(0)
 
 
-def trained(domain_name: str, condition: str = "Q", source: str | None = None, games: int = 300,
-            tile_coding: bool = False, seed: int = 1) -> Trainer:
+def trained(
+    domain_name: str,
+    condition: str = "Q",
+    source: str | None = None,
+    games: int = 300,
+    tile_coding: bool = False,
+    seed: int = 1,
+) -> Trainer:
     """An agent trained for ``games`` games on the compiled path."""
     domain = get_domain(domain_name)
     learner = PURSUIT_TILES_LEARNER if tile_coding else domain.learner
     spec = AgentSpec(condition, learner, domain.default_options(), tile_coding=tile_coding)
-    hooks = (load_hooks(source, condition, domain.rules, tile_coding=tile_coding)
-             if source is not None else None)
+    hooks = (
+        load_hooks(source, condition, domain.rules, tile_coding=tile_coding) if source is not None else None
+    )
     trainer = Trainer(domain, spec, hooks, np.random.default_rng(seed))
     if games:
         trainer.play(games, learning=True)
@@ -76,8 +83,11 @@ def soccer_step_is_legal(before: dict, after: dict) -> bool:
         opponent_has_ball = before["ball"] == "opp"
         env.rng = FakeRng(*([goal_row_draw] if opponent_has_ball else []), order)  # type: ignore[assignment]
         state, reward, _, _, info = env.step(ACTION[after["action"]])
-        if (soccer.ACTION_NAMES[info["opponent"]] == after["opp_action"]
-                and state == soccer_state(after) and reward == after["reward"]):
+        if (
+            soccer.ACTION_NAMES[info["opponent"]] == after["opp_action"]
+            and state == soccer_state(after)
+            and reward == after["reward"]
+        ):
             return True
     return False
 
@@ -104,8 +114,12 @@ def pursuit_step_is_legal(before: dict, after: dict) -> bool:
     prey_action = ACTION[after["prey_action"]]
     env.rng = FakeRng(0.1, (prey_action + 0.5) / 5)  # type: ignore[assignment]  # a random prey move
     _, reward, _, _, info = env.step(tuple(ACTION[a] for a in after["actions"]))
-    return (list(env.prey) == after["prey"] and [list(p) for p in env.predators] == after["predators"]
-            and info["captured_by"] == after["caught_by"] and reward == after["reward"])
+    return (
+        list(env.prey) == after["prey"]
+        and [list(p) for p in env.predators] == after["predators"]
+        and info["captured_by"] == after["caught_by"]
+        and reward == after["reward"]
+    )
 
 
 def test_a_pursuit_replay_is_a_legal_game_to_a_capture_or_the_cap(pursuit_q: Trainer) -> None:
@@ -137,8 +151,13 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_the_replay_is_the_game_the_compiled_loop_plays_with_the_same_generator(case: str) -> None:
     domain, condition, path, tiles = CASES[case]
-    trainer = trained(domain, condition, reference(path) if path else None,
-                      games=200 if domain == "soccer" else 60, tile_coding=tiles)
+    trainer = trained(
+        domain,
+        condition,
+        reference(path) if path else None,
+        games=200 if domain == "soccer" else 60,
+        tile_coding=tiles,
+    )
     for seed in range(4):
         replay = play_replay(trainer, replay_rng(seed), max_frames=1)
         trainer.rng = replay_rng(seed)
@@ -208,8 +227,9 @@ def test_a_run_asked_for_a_replay_ends_with_it_and_without_one_has_none() -> Non
     replay = result["replay"]
     assert replay["domain"] == "soccer-v1" and replay["frames"][0]["t"] == 0
     assert isinstance(replay["outcome"], str) and replay["truncated"] is False
-    assert {k: v for k, v in result.items() if k not in ("replay", "seconds")} == \
-        {k: v for k, v in plain.items() if k != "seconds"}
+    assert {k: v for k, v in result.items() if k not in ("replay", "seconds")} == {
+        k: v for k, v in plain.items() if k != "seconds"
+    }
     again = list(stream(RunRequest("soccer", "QA", source, seed=7, replay=True)))[-1]
     assert again["replay"] == replay
 

@@ -6,32 +6,40 @@ from app.rl.runs import RunRequest, stream
 
 
 def test_a_request_from_plain_data_round_trips():
-    data = {"domain": "soccer", "condition": "QS", "source": "def similar(s, a):\n    return []\n",
-            "protocol": "test", "seed": 4, "options": {"bootstrap_after_goal": True}}
+    data = {
+        "domain": "soccer",
+        "condition": "QS",
+        "source": "def similar(s, a):\n    return []\n",
+        "protocol": "test",
+        "seed": 4,
+        "options": {"bootstrap_after_goal": True},
+    }
     request = RunRequest.from_dict(data)
     assert RunRequest.from_dict(request.as_dict()) == request
 
 
-@pytest.mark.parametrize(("data", "message"), [
-    ({"domain": "chess", "condition": "Q"}, "unknown domain"),
-    ({"domain": "soccer", "condition": "QX"}, "condition must be one of"),
-    ({"domain": "soccer", "condition": "QS"}, "needs the participant's source"),
-    ({"domain": "soccer", "condition": "Q", "protocol": "forever"}, "protocol must be one of"),
-    ({"domain": "soccer", "condition": "Q", "seed": -1}, "seed"),
-    ({"domain": "soccer", "condition": "Q", "repetitions": 0}, "repetitions"),
-    ({"domain": "soccer", "condition": "Q", "lam": 1.5}, "lam"),
-    ({"domain": "soccer", "condition": "Q", "options": {"fly": True}}, "option 'fly'"),
-    ({"domain": "soccer", "condition": "Q", "colour": "red"}, "unknown fields"),
-    ({"condition": "Q"}, "domain must be a string"),
-])
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"domain": "chess", "condition": "Q"}, "unknown domain"),
+        ({"domain": "soccer", "condition": "QX"}, "condition must be one of"),
+        ({"domain": "soccer", "condition": "QS"}, "needs the participant's source"),
+        ({"domain": "soccer", "condition": "Q", "protocol": "forever"}, "protocol must be one of"),
+        ({"domain": "soccer", "condition": "Q", "seed": -1}, "seed"),
+        ({"domain": "soccer", "condition": "Q", "repetitions": 0}, "repetitions"),
+        ({"domain": "soccer", "condition": "Q", "lam": 1.5}, "lam"),
+        ({"domain": "soccer", "condition": "Q", "options": {"fly": True}}, "option 'fly'"),
+        ({"domain": "soccer", "condition": "Q", "colour": "red"}, "unknown fields"),
+        ({"condition": "Q"}, "domain must be a string"),
+    ],
+)
 def test_bad_requests_say_what_is_wrong(data, message):
     with pytest.raises(ValueError, match=message):
         RunRequest.from_dict(data)
 
 
 def test_stream_yields_each_batch_then_the_result():
-    request = RunRequest("soccer", "QR", "def shaping(s, a, n):\n    return 0.0\n",
-                         seed=2, repetitions=2)
+    request = RunRequest("soccer", "QR", "def shaping(s, a, n):\n    return 0.0\n", seed=2, repetitions=2)
     records = list(stream(request))
     batches, result = records[:-1], records[-1]
     assert [r["type"] for r in batches] == ["batch"] * 40

@@ -73,8 +73,16 @@ def env_at(state, rng: FakeRng, moves: int = 0) -> SoccerEnv:
 
 @pytest.mark.parametrize(
     ("pos", "move"),
-    [((0, 2), LEFT), ((3, 0), UP), ((5, 7), DOWN), ((7, 0), RIGHT), ((7, 5), RIGHT),
-     ((0, 0), UP), ((0, 0), LEFT), ((7, 7), DOWN)],
+    [
+        ((0, 2), LEFT),
+        ((3, 0), UP),
+        ((5, 7), DOWN),
+        ((7, 0), RIGHT),
+        ((7, 5), RIGHT),
+        ((0, 0), UP),
+        ((0, 0), LEFT),
+        ((7, 7), DOWN),
+    ],
 )
 @pytest.mark.parametrize("ball", [0, 1])
 def test_learner_move_off_the_field_is_ignored(pos, move, ball):
@@ -86,8 +94,7 @@ def test_learner_move_off_the_field_is_ignored(pos, move, ball):
 
 @pytest.mark.parametrize(
     ("pos", "move"),
-    [((0, 2), LEFT), ((3, 0), UP), ((5, 7), DOWN), ((7, 3), RIGHT), ((7, 0), RIGHT),
-     ((0, 6), LEFT)],
+    [((0, 2), LEFT), ((3, 0), UP), ((5, 7), DOWN), ((7, 3), RIGHT), ((7, 0), RIGHT), ((0, 6), LEFT)],
 )
 @pytest.mark.parametrize("ball", [0, 1])
 def test_opponent_move_off_the_field_is_ignored(pos, move, ball):
@@ -182,8 +189,14 @@ def test_only_the_carrier_in_front_of_the_left_goal_moving_left_scores(state, a)
 
 @pytest.mark.parametrize(
     ("state", "move"),
-    [((7, 2, 0, 0, 1), RIGHT), ((7, 5, 0, 0, 1), RIGHT), ((7, 3, 0, 0, 0), RIGHT),
-     ((6, 3, 0, 0, 1), RIGHT), ((7, 3, 0, 0, 1), STAY), ((7, 4, 0, 0, 1), UP)],
+    [
+        ((7, 2, 0, 0, 1), RIGHT),
+        ((7, 5, 0, 0, 1), RIGHT),
+        ((7, 3, 0, 0, 0), RIGHT),
+        ((6, 3, 0, 0, 1), RIGHT),
+        ((7, 3, 0, 0, 1), STAY),
+        ((7, 4, 0, 0, 1), UP),
+    ],
 )
 def test_near_misses_do_not_score(state, move):
     assert soccer.move_learner(field_of(state), move) == 0
@@ -390,8 +403,18 @@ def test_encode_is_a_bijection():
 
 @pytest.mark.parametrize(
     "bad",
-    [(8, 0, 0, 0, 0), (0, -1, 0, 0, 0), (0, 0, 0, 0, 2), (0, 0, 0, 0), (0, 0, 0, 0, 0, 0),
-     [0, 0, 0, 0, 0], (0.0, 0, 0, 0, 0), (True, 0, 0, 0, 0), "abcde", None],
+    [
+        (8, 0, 0, 0, 0),
+        (0, -1, 0, 0, 0),
+        (0, 0, 0, 0, 2),
+        (0, 0, 0, 0),
+        (0, 0, 0, 0, 0, 0),
+        [0, 0, 0, 0, 0],
+        (0.0, 0, 0, 0, 0),
+        (True, 0, 0, 0, 0),
+        "abcde",
+        None,
+    ],
 )
 def test_is_state_rejects(bad):
     assert not soccer.is_state(bad)
@@ -445,9 +468,7 @@ def test_opponent_policy_is_mirror_symmetric(state):
 @given(all_states, st.integers(-8, 8), st.integers(-8, 8))
 def test_shift(state, dx, dy):
     moved = soccer.shift(state, dx, dy)
-    inside = all(
-        0 <= v < 8 for v in (state[0] + dx, state[1] + dy, state[2] + dx, state[3] + dy)
-    )
+    inside = all(0 <= v < 8 for v in (state[0] + dx, state[1] + dy, state[2] + dx, state[3] + dy))
     if not inside:
         assert moved is None
         return

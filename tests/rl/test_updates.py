@@ -35,8 +35,9 @@ class Rig:
         if condition == "QS" and hooks is None:
             hooks = load_hooks(similar_source(pairs or {}), "QS", SOCCER.rules)
         learner = SOCCER_LEARNER.with_(lam=lam, trace_cutoff=cutoff)
-        self.trainer = Trainer(SOCCER, AgentSpec(condition, learner, SoccerOptions()), hooks,
-                               np.random.default_rng(0))
+        self.trainer = Trainer(
+            SOCCER, AgentSpec(condition, learner, SoccerOptions()), hooks, np.random.default_rng(0)
+        )
         self.hooks = hooks
         self.learner = self.trainer.learners[0]
         self.q = self.learner.q
@@ -48,9 +49,20 @@ class Rig:
         fault = getattr(t.cache, "fault", None)
         if fault is not None:  # a clean fault flag, as the Trainer's loop starts with
             fault[:] = 0
-        status = kernels.td_update(self.learner, t.cache, t.cfg, t.par, soccer.encode(s), a, reward,
-                             soccer.encode(s2), terminal, self.vals, self.rows,
-                             t.bridge.addresses)
+        status = kernels.td_update(
+            self.learner,
+            t.cache,
+            t.cfg,
+            t.par,
+            soccer.encode(s),
+            a,
+            reward,
+            soccer.encode(s2),
+            terminal,
+            self.vals,
+            self.rows,
+            t.bridge.addresses,
+        )
         assert status == kernels.OK, t.bridge.error
         return status
 
@@ -131,8 +143,7 @@ def test_qs_similar_pair_on_the_bootstrap_maximum():
 
 
 def test_qs_several_pairs_own_pair_repeats_and_zero_sigma():
-    pairs = {(S, 3): [(S2, 0, 0.5), (S2, 0, 0.3), (S, 3, 0.9), (S, 1, 0.25), (S3, 4, 0.0),
-                      (S4, 2, 1.0)]}
+    pairs = {(S, 3): [(S2, 0, 0.5), (S2, 0, 0.3), (S, 3, 0.9), (S, 1, 0.25), (S3, 4, 0.0), (S4, 2, 1.0)]}
     rig = Rig("QS", pairs)
     rig.set(S, [0.0, 0.0, 0.0, 0.2, 0.0])
     rig.set(S2, [0.1, 0.5, -0.3, 0.0, 0.2])
@@ -154,8 +165,7 @@ def test_qs_answers_are_cached_and_reused():
     rig.update(S, 3, 1.0, S2)
     assert rig.hooks.calls <= 1  # the Python function at most once (none if compiled)
     # Second update: Q(S,3) = 0.1, max Q(S2) = 0.05 -> delta = 1 + 0.045 - 0.1.
-    assert rig.value(S2, 0) == pytest.approx(first + ALPHA * 0.5 * (1 + GAMMA * 0.05 - 0.1),
-                                         abs=1e-15)
+    assert rig.value(S2, 0) == pytest.approx(first + ALPHA * 0.5 * (1 + GAMMA * 0.05 - 0.1), abs=1e-15)
 
 
 def test_q_condition_ignores_the_similar_table():
@@ -305,8 +315,9 @@ def test_qs_lambda_applies_delta_to_every_trace():
 
 
 STATE = st.builds(soccer.decode, st.integers(0, soccer.N_STATES - 1))
-EXPERIENCE = st.tuples(STATE, st.integers(0, 4), st.sampled_from([0.0, 1.0, -1.0, 0.3]), STATE,
-                       st.booleans(), st.booleans())
+EXPERIENCE = st.tuples(
+    STATE, st.integers(0, 4), st.sampled_from([0.0, 1.0, -1.0, 0.3]), STATE, st.booleans(), st.booleans()
+)
 SIMILAR_BY_RULE = """
 def similar(state, action):
     me_x, me_y, opp_x, opp_y, ball = state

@@ -48,8 +48,19 @@ class Redis:
         return f"redis://127.0.0.1:{self.port}/0"
 
     def start(self) -> None:
-        command = [shutil.which("redis-server") or "redis-server", "--port", str(self.port),
-                   "--bind", "127.0.0.1", "--save", "", "--appendonly", "no", "--dir", str(self.folder)]
+        command = [
+            shutil.which("redis-server") or "redis-server",
+            "--port",
+            str(self.port),
+            "--bind",
+            "127.0.0.1",
+            "--save",
+            "",
+            "--appendonly",
+            "no",
+            "--dir",
+            str(self.folder),
+        ]
         self.process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         wait_until(self._answers, 10, "redis-server did not start")
 
@@ -91,12 +102,19 @@ class Cluster:
     def start_worker(self, concurrency: int = 1) -> subprocess.Popen[bytes]:
         """A real ``sasslab worker`` process, once it is ready to take runs."""
         log = self.folder / f"worker-{len(self.workers)}.log"
-        process = subprocess.Popen([SASSLAB, "worker", "--concurrency", str(concurrency)],
-                                   env=self.env, stdout=log.open("wb"), stderr=subprocess.STDOUT,
-                                   start_new_session=True)
+        process = subprocess.Popen(
+            [SASSLAB, "worker", "--concurrency", str(concurrency)],
+            env=self.env,
+            stdout=log.open("wb"),
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         self.workers.append(process)
-        wait_until(lambda: b" ready." in log.read_bytes() or process.poll() is not None, 240,
-                   f"worker did not start: {log}")
+        wait_until(
+            lambda: b" ready." in log.read_bytes() or process.poll() is not None,
+            240,
+            f"worker did not start: {log}",
+        )
         assert process.poll() is None, log.read_text()
         return process
 
@@ -158,13 +176,21 @@ def children(pid: int) -> list[int]:
 
 
 @contextmanager
-def cluster(folder: Path, database_url: str, redis_url: str | None,
-            monkeypatch: Any, **settings: str) -> Iterator[Cluster]:
+def cluster(
+    folder: Path, database_url: str, redis_url: str | None, monkeypatch: Any, **settings: str
+) -> Iterator[Cluster]:
     """Settings for the test and its workers: a migrated database, a broker, quick sweeps."""
     upgrade(database_url)
     env = {key: value for key, value in os.environ.items() if key not in ("REDIS_URL", "DATABASE_URL")}
-    env.update({"SASSLAB_DATA_DIR": str(folder / "data"), "DATABASE_URL": database_url,
-                "STALE_AFTER_SECONDS": "4", "REQUEUE_QUEUED_AFTER_SECONDS": "8", **settings})
+    env.update(
+        {
+            "SASSLAB_DATA_DIR": str(folder / "data"),
+            "DATABASE_URL": database_url,
+            "STALE_AFTER_SECONDS": "4",
+            "REQUEUE_QUEUED_AFTER_SECONDS": "8",
+            **settings,
+        }
+    )
     if redis_url:
         env["REDIS_URL"] = redis_url
     for key in ("SASSLAB_DATA_DIR", "DATABASE_URL", "REDIS_URL", *settings):

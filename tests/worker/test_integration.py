@@ -47,8 +47,9 @@ def broker(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Redis | N
 
 
 @pytest.fixture
-def group(tmp_path: Path, database_url: str, broker: Redis | None,
-          monkeypatch: pytest.MonkeyPatch) -> Iterator[Cluster]:
+def group(
+    tmp_path: Path, database_url: str, broker: Redis | None, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[Cluster]:
     with cluster(tmp_path, database_url, broker.url if broker else None, monkeypatch) as made:
         yield made
 
@@ -71,13 +72,17 @@ def assert_complete(run: Run, points: int, batch_games: int) -> None:
     """Succeeded, with every batch of one repetition exactly once, in order."""
     assert run.status == "succeeded", (run.error_kind, run.error_message, run.error_detail)
     assert [(b.repetition, b.index, b.games) for b in run.batches] == [
-        (0, i, (i + 1) * batch_games) for i in range(points)]
+        (0, i, (i + 1) * batch_games) for i in range(points)
+    ]
     assert run.result is not None and run.result["curves"] == [[b.score for b in run.batches]]
 
 
 def running_with_batches(group: Cluster, run_id: int, count: int) -> Run:
-    return wait_until(lambda: (run := group.run(run_id)).status == "running"
-                      and len(run.batches) >= count and run, 120, f"run {run_id} never got going")
+    return wait_until(
+        lambda: (run := group.run(run_id)).status == "running" and len(run.batches) >= count and run,
+        120,
+        f"run {run_id} never got going",
+    )
 
 
 def pool_pid(run: Run) -> int:
@@ -88,8 +93,10 @@ def pool_pid(run: Run) -> int:
 def test_twenty_runs_on_two_workers_all_finish_complete(group: Cluster) -> None:
     group.start_worker()
     group.start_worker()
-    requests = [RunRequest("soccer-v1", "QR" if seed % 2 else "Q", SOCCER_QR if seed % 2 else None,
-                           seed=seed) for seed in range(20)]
+    requests = [
+        RunRequest("soccer-v1", "QR" if seed % 2 else "Q", SOCCER_QR if seed % 2 else None, seed=seed)
+        for seed in range(20)
+    ]
     ids = [submit(group, request) for request in requests]
     runs = group.wait_finished(ids, 240)
     for run in runs:
@@ -108,7 +115,7 @@ def test_batches_are_stored_as_the_run_goes_not_at_its_end(group: Cluster) -> No
     assert len(midway.batches) < 1000
     run = group.wait_finished([run_id], 240)[0]
     assert_complete(run, 1000, 100)
-    assert [b.score for b in run.batches][:len(midway.batches)] == [b.score for b in midway.batches]
+    assert [b.score for b in run.batches][: len(midway.batches)] == [b.score for b in midway.batches]
     assert all(b.emitted_at <= b.stored_at for b in run.batches)
 
 
@@ -135,8 +142,9 @@ def test_kill_9_of_a_whole_worker_is_redone_by_another(group: Cluster) -> None:
 
 
 @pytest.mark.parametrize("broker", ["embedded"], indirect=True)
-def test_a_run_whose_every_attempt_dies_fails_with_a_reason(tmp_path: Path, database_url: str,
-                                                           broker: None, monkeypatch: Any) -> None:
+def test_a_run_whose_every_attempt_dies_fails_with_a_reason(
+    tmp_path: Path, database_url: str, broker: None, monkeypatch: Any
+) -> None:
     with cluster(tmp_path, database_url, None, monkeypatch, MAX_ATTEMPTS="1") as group:
         first = group.start_worker()
         run_id = submit(group, RunRequest("pursuit-v1", "Q", seed=7))
@@ -226,13 +234,15 @@ def test_an_evaluation_fans_out_and_aggregates_its_repetitions(group: Cluster) -
 
 @pytest.mark.parametrize("broker", ["embedded"], indirect=True)
 def test_without_bubblewrap_a_worker_starts_only_when_allowed_and_runs_record_it(
-        tmp_path: Path, database_url: str, broker: None, monkeypatch: Any) -> None:
+    tmp_path: Path, database_url: str, broker: None, monkeypatch: Any
+) -> None:
     no_bwrap = tmp_path / "bin"
     no_bwrap.mkdir()
     with cluster(tmp_path, database_url, None, monkeypatch) as group:
         group.env["PATH"] = str(no_bwrap)
-        refused = subprocess.run([SASSLAB, "worker"], env=group.env, capture_output=True, text=True,
-                                 timeout=120, check=False)
+        refused = subprocess.run(
+            [SASSLAB, "worker"], env=group.env, capture_output=True, text=True, timeout=120, check=False
+        )
         assert refused.returncode != 0
         assert "SASSLAB_DEV_ALLOW_UNSANDBOXED" in refused.stderr + refused.stdout
         group.env["SASSLAB_DEV_ALLOW_UNSANDBOXED"] = "1"

@@ -70,14 +70,24 @@ LIMIT_MESSAGES = {
 
 def install_limit_handlers(channel: Channel, limits: Limits) -> None:
     """At a time or file-size limit, report it (with the participant's line) and stop."""
-    values = {"cpu": limits.total_cpu_seconds, "wall": limits.total_wall_seconds,
-              "file_mb": limits.file_size_mb}
+    values = {
+        "cpu": limits.total_cpu_seconds,
+        "wall": limits.total_wall_seconds,
+        "file_mb": limits.file_size_mb,
+    }
 
     def stop(signum: int, frame: FrameType | None) -> None:
         kind, message = LIMIT_MESSAGES[signal.Signals(signum)]
         line, function = participant_line(frame)
-        channel.send({"type": "limit", "kind": kind, "message": message.format(**values),
-                      "line": line, "function": function})
+        channel.send(
+            {
+                "type": "limit",
+                "kind": kind,
+                "message": message.format(**values),
+                "line": line,
+                "function": function,
+            }
+        )
         os._exit(3)
 
     for signum in LIMIT_MESSAGES:
@@ -130,8 +140,15 @@ def stop_forbidden(channel: Channel) -> Callable[[guard.Refusal], None]:
 
     def stop(refusal: guard.Refusal) -> None:
         what, line, function = refusal
-        channel.send({"type": "limit", "kind": "forbidden", "message": f"the sandbox does not allow {what}",
-                      "line": line, "function": function})
+        channel.send(
+            {
+                "type": "limit",
+                "kind": "forbidden",
+                "message": f"the sandbox does not allow {what}",
+                "line": line,
+                "function": function,
+            }
+        )
         os._exit(3)
 
     return stop
@@ -140,8 +157,12 @@ def stop_forbidden(channel: Channel) -> Callable[[guard.Refusal], None]:
 def forbidden_result(record: dict[str, Any], refusal: tuple[str, int | None, str | None]) -> dict[str, Any]:
     """A refused operation fails the run even when the participant's code caught it."""
     what, line, function = refusal
-    error = {"kind": "forbidden", "message": f"the sandbox does not allow {what}",
-             "line": line, "function": function}
+    error = {
+        "kind": "forbidden",
+        "message": f"the sandbox does not allow {what}",
+        "line": line,
+        "function": function,
+    }
     return {**record, "error": error}
 
 
@@ -161,8 +182,15 @@ def main(spare: bool = False) -> None:
     try:
         run(job, channel, limits)
     except MemoryError:
-        channel.send({"type": "limit", "kind": "memory_limit", "line": None, "function": None,
-                      "message": f"the run needed more than its {limits.memory_mb} MB of memory"})
+        channel.send(
+            {
+                "type": "limit",
+                "kind": "memory_limit",
+                "line": None,
+                "function": None,
+                "message": f"the run needed more than its {limits.memory_mb} MB of memory",
+            }
+        )
     except BaseException:
         channel.send({"type": "fault", "detail": traceback.format_exc(limit=-20)})
     sys.stdout.flush()

@@ -107,8 +107,13 @@ Refusal = tuple[str, int | None, str | None]
 class Guard:
     """The audit hook's state: which file is the participant's, what it may read."""
 
-    def __init__(self, participant_file: str, read_roots: Iterable[str], temp_dir: str,
-                 stop: Callable[[Refusal], None] | None = None) -> None:
+    def __init__(
+        self,
+        participant_file: str,
+        read_roots: Iterable[str],
+        temp_dir: str,
+        stop: Callable[[Refusal], None] | None = None,
+    ) -> None:
         self.participant_file = participant_file
         self.read_roots = tuple(os.path.realpath(root) + os.sep for root in read_roots)
         self.temp_dir = os.path.realpath(temp_dir) + os.sep
@@ -184,10 +189,13 @@ class Guard:
         raise ForbiddenOperation(f"the sandbox does not allow {what}")
 
 
-def install(participant_file: str, read_roots: Iterable[str], temp_dir: str,
-            stop: Callable[[Refusal], None] | None = None) -> Guard:
+def install(
+    participant_file: str,
+    read_roots: Iterable[str],
+    temp_dir: str,
+    stop: Callable[[Refusal], None] | None = None,
+) -> Guard:
     """Add the guard as an audit hook (for good: audit hooks cannot be removed)."""
     guard = Guard(participant_file, read_roots, temp_dir, stop)
     sys.addaudithook(guard)
     return guard
-

@@ -58,8 +58,7 @@ class Jail:
         child = [sys.executable, "-I", "-S", "-B", "-c", boot, str(PROJECT), *site_packages()]
         if self.bwrap is None:
             return child
-        return [self.bwrap, *namespace_args(), *mount_args(tmp_mb), *env_args(), "--",
-                *user_args(), *child]
+        return [self.bwrap, *namespace_args(), *mount_args(tmp_mb), *env_args(), "--", *user_args(), *child]
 
     def environment(self) -> dict[str, str]:
         """The environment the command starts with: nothing of the worker's."""
@@ -95,9 +94,20 @@ def namespace_args() -> list[str]:
     common = ["--die-with-parent", "--new-session", "--hostname", "sandbox", "--cap-drop", "ALL"]
     if not privileged():
         return [*common, "--unshare-all", "--uid", "65534", "--gid", "65534"]
-    return [*common, "--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts",
-            "--unshare-cgroup-try", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
-            "--cap-add", "CAP_SETPCAP"]
+    return [
+        *common,
+        "--unshare-ipc",
+        "--unshare-pid",
+        "--unshare-net",
+        "--unshare-uts",
+        "--unshare-cgroup-try",
+        "--cap-add",
+        "CAP_SETUID",
+        "--cap-add",
+        "CAP_SETGID",
+        "--cap-add",
+        "CAP_SETPCAP",
+    ]
 
 
 def user_args() -> list[str]:
@@ -111,8 +121,18 @@ def user_args() -> list[str]:
     if not privileged():
         return []
     uid = str(SANDBOX_UID_BASE + os.getpid() % SANDBOX_UIDS)
-    return [SETPRIV, "--reuid", uid, "--regid", uid, "--clear-groups", "--inh-caps=-all",
-            "--bounding-set=-all", "--no-new-privs", "--"]
+    return [
+        SETPRIV,
+        "--reuid",
+        uid,
+        "--regid",
+        uid,
+        "--clear-groups",
+        "--inh-caps=-all",
+        "--bounding-set=-all",
+        "--no-new-privs",
+        "--",
+    ]
 
 
 def mount_args(tmp_mb: int) -> list[str]:
@@ -136,8 +156,21 @@ def mount_args(tmp_mb: int) -> list[str]:
         args += ["--ro-bind", path, path]
     # The child's writable folder is one of its own inside /tmp: the guard lets participant
     # code write there, and a checkout under /tmp must not count as part of it.
-    return [*args, "--perms", "1777", "--dir", WORK, "--proc", "/proc", "--dev", "/dev",
-            "--chdir", WORK, "--remount-ro", "/"]
+    return [
+        *args,
+        "--perms",
+        "1777",
+        "--dir",
+        WORK,
+        "--proc",
+        "/proc",
+        "--dev",
+        "/dev",
+        "--chdir",
+        WORK,
+        "--remount-ro",
+        "/",
+    ]
 
 
 def ancestors(paths: list[str]) -> list[str]:
@@ -190,4 +223,5 @@ def find_jail(allow_unsandboxed: bool | None = None) -> Jail:
         return Jail(None)
     raise SandboxUnavailable(
         f"cannot sandbox participant code: {problem}. Install it (apt-get install bubblewrap), "
-        f"or for development only set {UNSANDBOXED_SETTING}=1 to run participant code unjailed.")
+        f"or for development only set {UNSANDBOXED_SETTING}=1 to run participant code unjailed."
+    )

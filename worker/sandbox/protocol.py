@@ -106,8 +106,9 @@ class StreamCheck:
         games = (count % self.points + 1) * self.batch_games
         score = record.get("score")
         if record.get("repetition") != repetition or record.get("games") != games:
-            raise ProtocolViolation(f"batch {record.get('repetition')}/{record.get('games')} "
-                                    f"where {repetition}/{games} was due")
+            raise ProtocolViolation(
+                f"batch {record.get('repetition')}/{record.get('games')} where {repetition}/{games} was due"
+            )
         if not (isinstance(score, int | float) and not isinstance(score, bool) and math.isfinite(score)):
             raise ProtocolViolation(f"a batch score that is not a finite number: {score!r}")
         if not isinstance(record.get("t"), int | float):

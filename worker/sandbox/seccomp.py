@@ -50,15 +50,25 @@ def program(machine: str) -> list[bytes]:
     """The filter for ``machine`` (see the module docstring)."""
     arch, _, clone, clone3, denied = MACHINES[machine]
     kill = op(RET_K, RET_KILL_PROCESS)
-    code = [op(LD_W_ABS, ARCH), op(JEQ_K, arch, jt=1), kill,  # another ABI (int 0x80, say): kill
-            op(LD_W_ABS, NR)]
+    code = [
+        op(LD_W_ABS, ARCH),
+        op(JEQ_K, arch, jt=1),
+        kill,  # another ABI (int 0x80, say): kill
+        op(LD_W_ABS, NR),
+    ]
     if machine == "x86_64":
         code += [op(JGE_K, X32_SYSCALL_BIT, jf=1), kill]  # the x32 ABI's numbers: kill
     for number in denied.values():
         code += [op(JEQ_K, number, jf=1), kill]
-    code += [op(JEQ_K, clone3, jf=1), op(RET_K, RET_ERRNO | errno.ENOSYS),
-             op(JEQ_K, clone, jf=3), op(LD_W_ABS, ARG0), op(JSET_K, CLONE_THREAD, jt=1), kill,
-             op(RET_K, RET_ALLOW)]
+    code += [
+        op(JEQ_K, clone3, jf=1),
+        op(RET_K, RET_ERRNO | errno.ENOSYS),
+        op(JEQ_K, clone, jf=3),
+        op(LD_W_ABS, ARG0),
+        op(JSET_K, CLONE_THREAD, jt=1),
+        kill,
+        op(RET_K, RET_ALLOW),
+    ]
     return code
 
 
@@ -73,7 +83,6 @@ def forbid_processes() -> None:
     if libc.prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_NO_NEW_PRIVS) failed")
     seccomp = MACHINES[machine][1]
-    done = libc.syscall(seccomp, SECCOMP_SET_MODE_FILTER, SECCOMP_FILTER_FLAG_TSYNC,
-                        ctypes.byref(fprog))
+    done = libc.syscall(seccomp, SECCOMP_SET_MODE_FILTER, SECCOMP_FILTER_FLAG_TSYNC, ctypes.byref(fprog))
     if done != 0:  # -1 with errno, or the id of a thread that could not take the filter
         raise OSError(ctypes.get_errno(), f"seccomp filter not installed ({done})")

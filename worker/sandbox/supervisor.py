@@ -55,8 +55,12 @@ def check_for(request: dict[str, Any]) -> StreamCheck:
     """What a complete run of this request looks like, batch by batch."""
     domain = get_domain(request["domain"])
     procedure = get_procedure(domain, request.get("protocol", "test"))
-    return StreamCheck(request.get("repetitions") or procedure.repetitions, procedure.points,
-                       procedure.batch_games, request.get("first_repetition", 0))
+    return StreamCheck(
+        request.get("repetitions") or procedure.repetitions,
+        procedure.points,
+        procedure.batch_games,
+        request.get("first_repetition", 0),
+    )
 
 
 class Child:
@@ -72,9 +76,15 @@ class Child:
         self.result_r, result_w = os.pipe()
         try:
             self.process = subprocess.Popen(
-                jail.command(tmp_mb, self.folder.name, spare), stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=jail.environment(),
-                cwd=self.folder.name, pass_fds=(result_w,), start_new_session=True)
+                jail.command(tmp_mb, self.folder.name, spare),
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                env=jail.environment(),
+                cwd=self.folder.name,
+                pass_fds=(result_w,),
+                start_new_session=True,
+            )
         except BaseException:
             os.close(self.result_r)
             raise
@@ -111,9 +121,14 @@ class Child:
 class Supervision:
     """One child's life: its pipes, its deadline and what it has said so far."""
 
-    def __init__(self, child: Child, request: dict[str, Any], limits: Limits,
-                 on_batches: Callable[[list[dict[str, Any]]], None],
-                 should_cancel: Callable[[], bool] | None) -> None:
+    def __init__(
+        self,
+        child: Child,
+        request: dict[str, Any],
+        limits: Limits,
+        on_batches: Callable[[list[dict[str, Any]]], None],
+        should_cancel: Callable[[], bool] | None,
+    ) -> None:
         self.child, self.request, self.limits = child, request, limits
         self.on_batches, self.should_cancel = on_batches, should_cancel
         self.stream = check_for(request)
@@ -137,8 +152,8 @@ class Supervision:
         outcome.output = self.output[: self.limits.output_kb << 10].decode(errors="replace")
         outcome.batches = self.stream.batches
         return outcome
-    def _pump(self, child: subprocess.Popen[bytes], result_r: int,
-              started: float) -> tuple[int, Any]:
+
+    def _pump(self, child: subprocess.Popen[bytes], result_r: int, started: float) -> tuple[int, Any]:
         """Read both channels until the child is gone; its wait status and resource usage."""
         assert child.stdout is not None
         selector = selectors.DefaultSelector()
@@ -235,15 +250,24 @@ class Supervision:
         assert self.stopped is not None
         state, kind, detail = self.stopped
         if state == "cancelled":
-            return Outcome("cancelled", error={"kind": "cancelled", "message": "the run was cancelled",
-                                               "line": None, "function": None})
+            return Outcome(
+                "cancelled",
+                error={
+                    "kind": "cancelled",
+                    "message": "the run was cancelled",
+                    "line": None,
+                    "function": None,
+                },
+            )
         if kind == "violation":
             return Outcome("failed", error=violation_error(), detail=detail)
         final = self.stream.final
         if kind == "time_limit" and final is not None and final.get("type") == "limit":
             return Outcome("failed", error=participant_error(final))
-        message = {"time_limit": f"the run took longer than its {self.limits.total_wall_seconds:g} s",
-                   "output_limit": f"your code printed more than {self.limits.output_kb} KB"}[kind]
+        message = {
+            "time_limit": f"the run took longer than its {self.limits.total_wall_seconds:g} s",
+            "output_limit": f"your code printed more than {self.limits.output_kb} KB",
+        }[kind]
         return Outcome("failed", error=limit_error(kind, message), detail=detail)
 
     def _crash_outcome(self, status: int) -> Outcome:
@@ -262,8 +286,11 @@ class Supervision:
         if b"MemoryError" in self.output[-4000:] or b"out of memory" in self.output[-4000:].lower():
             message = f"the run needed more than its {self.limits.memory_mb} MB of memory"
             return Outcome("failed", error=limit_error("memory_limit", message))
-        return Outcome("failed", error=internal_error(),
-                       detail=f"child ended with wait status {status} and no result; output: {tail}")
+        return Outcome(
+            "failed",
+            error=internal_error(),
+            detail=f"child ended with wait status {status} and no result; output: {tail}",
+        )
 
 
 def fatal_signal(status: int) -> int | None:
@@ -281,8 +308,9 @@ def fatal_signal(status: int) -> int | None:
 def reported_usage(final: dict[str, Any] | None, usage: Any) -> tuple[float, float]:
     """CPU seconds and peak MB of the child: as it reported them, else what wait4 saw."""
     told = (final or {}).get("usage")
-    if isinstance(told, dict) and all(isinstance(told.get(k), int | float)
-                                      for k in ("cpu_seconds", "max_rss_mb")):
+    if isinstance(told, dict) and all(
+        isinstance(told.get(k), int | float) for k in ("cpu_seconds", "max_rss_mb")
+    ):
         return float(told["cpu_seconds"]), float(told["max_rss_mb"])
     return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
@@ -294,8 +322,12 @@ def kill(child: subprocess.Popen[bytes]) -> None:
 
 
 def participant_error(record: dict[str, Any]) -> dict[str, Any]:
-    return {"kind": str(record.get("kind")), "message": str(record.get("message")),
-            "line": record.get("line"), "function": record.get("function")}
+    return {
+        "kind": str(record.get("kind")),
+        "message": str(record.get("message")),
+        "line": record.get("line"),
+        "function": record.get("function"),
+    }
 
 
 def limit_error(kind: str, message: str) -> dict[str, Any]:
@@ -307,15 +339,22 @@ def internal_error() -> dict[str, Any]:
 
 
 def violation_error() -> dict[str, Any]:
-    return limit_error("forbidden", "the run wrote something that is not a valid result "
-                                    "(the sandbox's result channel is not for participant code)")
+    return limit_error(
+        "forbidden",
+        "the run wrote something that is not a valid result "
+        "(the sandbox's result channel is not for participant code)",
+    )
 
 
-def run_sandboxed(jail: Jail, request: dict[str, Any], limits: Limits,
-                  on_batch: Callable[[dict[str, Any]], None] | None = None,
-                  on_batches: Callable[[list[dict[str, Any]]], None] | None = None,
-                  should_cancel: Callable[[], bool] | None = None,
-                  child: Child | None = None) -> Outcome:
+def run_sandboxed(
+    jail: Jail,
+    request: dict[str, Any],
+    limits: Limits,
+    on_batch: Callable[[dict[str, Any]], None] | None = None,
+    on_batches: Callable[[list[dict[str, Any]]], None] | None = None,
+    should_cancel: Callable[[], bool] | None = None,
+    child: Child | None = None,
+) -> Outcome:
     """Run ``request`` (a RunRequest as plain data) in a jailed child within ``limits``.
 
     ``on_batch`` sees each batch; ``on_batches`` instead sees every batch read at once

@@ -57,11 +57,17 @@ def prefetch_row(typingctx: Any, table: Any, row: Any) -> Any:
         base = builder.ptrtoint(array.data, I64)
         address = builder.add(base, builder.mul(args[1], stride))
         pointer = builder.inttoptr(address, ir.IntType(8).as_pointer())
-        fnty = ir.FunctionType(ir.VoidType(), [pointer.type, ir.IntType(32), ir.IntType(32),
-                                               ir.IntType(32)])
+        fnty = ir.FunctionType(ir.VoidType(), [pointer.type, ir.IntType(32), ir.IntType(32), ir.IntType(32)])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
-        builder.call(fn, [pointer, ir.Constant(ir.IntType(32), 0),
-                          ir.Constant(ir.IntType(32), 3), ir.Constant(ir.IntType(32), 1)])
+        builder.call(
+            fn,
+            [
+                pointer,
+                ir.Constant(ir.IntType(32), 0),
+                ir.Constant(ir.IntType(32), 3),
+                ir.Constant(ir.IntType(32), 1),
+            ],
+        )
         return context.get_dummy_value()
 
     return types.void(table, types.int64), codegen

@@ -20,7 +20,8 @@ from app.rl.version import engine_hash
 def cache_dir() -> Path:
     """SASSLAB_NUMBA_CACHE, else the user's cache folder, per engine version."""
     base = os.environ.get("SASSLAB_NUMBA_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "sasslab", "numba")
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "sasslab", "numba"
+    )
     return Path(base) / engine_hash()
 
 

@@ -331,8 +331,7 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
             if traced:
                 status = mark_traces(learner, cache, cfg, s3, a3, sigma, rows, cbs)
             else:
-                status = add_to(learner, cache, cfg, s3, a3, alpha * sigma * delta, rows,
-                                cbs)
+                status = add_to(learner, cache, cfg, s3, a3, alpha * sigma * delta, rows, cbs)
             if status != OK:
                 return FAILED
     if traced:

@@ -176,8 +176,7 @@ def grown(cache: HookCache, learners: int) -> HookCache:
         parts.update(_grow_hash(cache.shape_keys, (cache.shape_vals,), ("shape_vals",)))
         parts["shape_keys"] = parts.pop("keys")
     if flags[1]:
-        grown_sim = _grow_hash(cache.sim_keys, (cache.sim_off, cache.sim_count),
-                               ("sim_off", "sim_count"))
+        grown_sim = _grow_hash(cache.sim_keys, (cache.sim_off, cache.sim_count), ("sim_off", "sim_count"))
         parts.update(grown_sim)
         parts["sim_keys"] = parts.pop("keys")
     if flags[2]:

@@ -67,8 +67,7 @@ def is_state(state: object) -> bool:
     if not isinstance(state, tuple) or len(state) != 4:
         return False
     return all(
-        isinstance(v, int | np.integer) and not isinstance(v, bool) and -SIZE < v < SIZE
-        for v in state
+        isinstance(v, int | np.integer) and not isinstance(v, bool) and -SIZE < v < SIZE for v in state
     )
 
 
@@ -81,8 +80,12 @@ def encode(state: State) -> int:
 def decode(index: int) -> State:
     """The state tuple of an index (plain arithmetic: it runs once per hook call)."""
     off = SIZE - 1
-    return (index // SPAN**3 - off, index // SPAN**2 % SPAN - off, index // SPAN % SPAN - off,
-            index % SPAN - off)
+    return (
+        index // SPAN**3 - off,
+        index // SPAN**2 % SPAN - off,
+        index // SPAN % SPAN - off,
+        index % SPAN - off,
+    )
 
 
 def rotate(state: State, quarter_turns: int = 1) -> State:
@@ -197,9 +200,7 @@ class PursuitEnv:
         p1, p2 = self.predators
         return observe(p1, p2, self.prey), observe(p2, p1, self.prey)
 
-    def step(
-        self, actions: tuple[int, int]
-    ) -> tuple[tuple[State, State], float, bool, bool, dict[str, Any]]:
+    def step(self, actions: tuple[int, int]) -> tuple[tuple[State, State], float, bool, bool, dict[str, Any]]:
         """Prey, predator 1, predator 2 move in turn; a capture ends the iteration."""
         for action in actions:
             if action not in ACTIONS:

@@ -20,8 +20,11 @@ pytestmark = pytest.mark.db
 def editing_session(db: Session) -> StudySession:
     """A demo participant's first session with its clock running."""
     enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
-    session = db.scalar(select(StudySession).where(StudySession.participant_id == enrolled.participant.id,
-                                                   StudySession.number == 1))
+    session = db.scalar(
+        select(StudySession).where(
+            StudySession.participant_id == enrolled.participant.id, StudySession.number == 1
+        )
+    )
     assert session is not None
     service.start_editing(session)
     db.commit()
@@ -53,8 +56,9 @@ def test_a_pause_freezes_the_time_left_and_moves_the_deadline_on_resume(db: Sess
     with pytest.raises(Conflict):
         service.resume(db, session, "researcher:1", "again")
     db.commit()
-    actions = db.scalars(select(AuditEvent.action).where(AuditEvent.session_id == session.id)
-                         .order_by(AuditEvent.id)).all()
+    actions = db.scalars(
+        select(AuditEvent.action).where(AuditEvent.session_id == session.id).order_by(AuditEvent.id)
+    ).all()
     assert actions == ["pause", "resume"]
 
 

@@ -32,12 +32,21 @@ def app(engine: Engine, db: Session, tmp_path: Path, monkeypatch: pytest.MonkeyP
 
 def finished_run(db: Session, session_id: int, points: int) -> Run:
     """A test run of the session that stored ``points`` points and succeeded."""
-    run = create_test_run(db, RunRequest("soccer-v1", "Q"), limits_for("soccer-v1", "test").as_dict(),
-                          session_id=session_id)
+    run = create_test_run(
+        db, RunRequest("soccer-v1", "Q"), limits_for("soccer-v1", "test").as_dict(), session_id=session_id
+    )
     start = utcnow()
     for index in range(points):
-        db.add(RunBatch(run_id=run.id, repetition=0, index=index, games=50 * (index + 1), score=index / 100,
-                        emitted_at=start + timedelta(milliseconds=index)))
+        db.add(
+            RunBatch(
+                run_id=run.id,
+                repetition=0,
+                index=index,
+                games=50 * (index + 1),
+                score=index / 100,
+                emitted_at=start + timedelta(milliseconds=index),
+            )
+        )
     run.status = RunStatus.SUCCEEDED.value
     run.average = 0.1
     db.commit()
@@ -66,8 +75,11 @@ def participant_in_editor(app: FastAPI, db: Session) -> tuple[Bot, int]:
     bot = Bot(app)
     bot.through_intake(f"/join/{enrolled.token}")
     bot.submit("/s/tutorial")
-    session_id = db.scalar(select(StudySession.id).where(
-        StudySession.participant_id == enrolled.participant.id, StudySession.number == 1))
+    session_id = db.scalar(
+        select(StudySession.id).where(
+            StudySession.participant_id == enrolled.participant.id, StudySession.number == 1
+        )
+    )
     assert session_id is not None
     return bot, session_id
 

@@ -93,7 +93,12 @@ def test_consent_then_demographics_keep_answers_on_errors(app: FastAPI, db: Sess
     answers = db.scalar(select(Demographics).where(Demographics.participant_id == enrolled.participant.id))
     assert answers is not None
     assert (answers.age, answers.major, answers.degree, answers.gender, answers.rl_experience) == (
-        31, "Physics", "doctorate", None, None)
+        31,
+        "Physics",
+        "doctorate",
+        None,
+        None,
+    )
 
 
 def test_join_by_code_however_typed(app: FastAPI, db: Session) -> None:
@@ -182,8 +187,9 @@ def test_runs_are_rate_limited_and_a_new_run_cancels_the_last(app: FastAPI, db: 
     bot.through_intake(link(enrolled.token))
     bot.submit("/s/tutorial")
     source = bot.editor_data()["source"]
-    ids = [bot.api("POST", "/api/editor/run", {"source": source, "seq": n}).json()["run_id"]
-           for n in (1, 2, 3)]
+    ids = [
+        bot.api("POST", "/api/editor/run", {"source": source, "seq": n}).json()["run_id"] for n in (1, 2, 3)
+    ]
     assert all(isinstance(run_id, int) for run_id in ids)
     limited = bot.api("POST", "/api/editor/run", {"source": source, "seq": 4})
     assert limited.status_code == 429 and limited.json()["retry_after"] >= 1
@@ -203,8 +209,11 @@ def test_one_participant_cannot_reach_anothers_runs(app: FastAPI, db: Session) -
         bot.submit("/s/tutorial")
     source = alice.editor_data()["source"]
     run_id = alice.api("POST", "/api/editor/run", {"source": source, "seq": 1}).json()["run_id"]
-    for method, path in (("GET", f"/api/runs/{run_id}/events"), ("GET", f"/api/runs/{run_id}/replay"),
-                         ("POST", f"/api/runs/{run_id}/cancel")):
+    for method, path in (
+        ("GET", f"/api/runs/{run_id}/events"),
+        ("GET", f"/api/runs/{run_id}/replay"),
+        ("POST", f"/api/runs/{run_id}/cancel"),
+    ):
         assert bob.api(method, path).status_code == 404
     assert bob.editor_data()["runs"] == [] and bob.editor_data()["active_run"] is None
     db.expire_all()
@@ -212,8 +221,9 @@ def test_one_participant_cannot_reach_anothers_runs(app: FastAPI, db: Session) -
     assert alice.api("POST", f"/api/runs/{run_id}/cancel").json()["status"] == "cancelling"
 
 
-def test_the_deadline_submits_the_last_saved_code_with_the_browser_gone(app: FastAPI, db: Session,
-                                                                        engine: Engine) -> None:
+def test_the_deadline_submits_the_last_saved_code_with_the_browser_gone(
+    app: FastAPI, db: Session, engine: Engine
+) -> None:
     enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
     bot = Bot(app)
     bot.through_intake(link(enrolled.token))
@@ -255,8 +265,9 @@ def test_questionnaires_store_blanks_as_null_then_the_next_session_opens(app: Fa
     assert bot.path == "/s/tutorial", "the demo's second session opens at once"
     participant = fresh(db, enrolled.participant)
     assert participant.session_number == 2
-    events = db.scalars(select(PageEvent).where(PageEvent.participant_id == participant.id)
-                        .order_by(PageEvent.id)).all()
+    events = db.scalars(
+        select(PageEvent).where(PageEvent.participant_id == participant.id).order_by(PageEvent.id)
+    ).all()
     assert [e.page for e in events][:6] == ["consent", "demographics", "tutorial", "editor", "tlx", "likert"]
     assert all(e.submitted_at is not None and e.submitted_at >= e.entered_at for e in events[:6])
 
@@ -272,8 +283,11 @@ def test_the_next_session_waits_for_the_studys_spacing(app: FastAPI, db: Session
     if bot.path == "/s/likert":
         bot.submit("/s/likert", {})
     assert bot.path == "/s/wait"
-    session = db.scalar(select(StudySession).where(StudySession.participant_id == enrolled.participant.id,
-                                                   StudySession.number == 2))
+    session = db.scalar(
+        select(StudySession).where(
+            StudySession.participant_id == enrolled.participant.id, StudySession.number == 2
+        )
+    )
     assert session is not None and session.opens_at is not None
     assert timedelta(days=6.99) < session.opens_at - utcnow() <= timedelta(days=7)
     assert bot.open("/s/tutorial").url.path == "/s/wait"

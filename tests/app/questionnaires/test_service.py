@@ -147,7 +147,10 @@ def test_an_unweighted_tlx_stores_no_pairs(db: Session, engine: Engine) -> None:
     db.commit()
     [stored] = stored_tlx(engine)
     assert (stored.weighted, stored.pair_choices, stored.weights, stored.weighted_score) == (
-        False, None, None, None
+        False,
+        None,
+        None,
+        None,
     )
     assert stored.raw_score == sum(RATINGS.values()) / 6
     assert stored.started_at is None
@@ -160,7 +163,11 @@ def test_blanks_are_stored_as_null_never_zero(db: Session, engine: Engine) -> No
     db.commit()
     [stored] = stored_tlx(engine)
     assert stored.ratings == {
-        "mental": 0, "physical": None, "temporal": None, "performance": None, "effort": None,
+        "mental": 0,
+        "physical": None,
+        "temporal": None,
+        "performance": None,
+        "effort": None,
         "frustration": None,
     }
     assert stored.pair_choices is not None and len(stored.pair_choices) == 15
@@ -296,7 +303,9 @@ def test_a_second_likert_submit_changes_nothing(db: Session, engine: Engine) -> 
     again = service.save_likert(db, SESSION_ID, ITEMS, "v2", {"likert_useful": "9", "likert_again": "1"})
     db.commit()
     assert [(a.item_key, a.raw_value, a.instrument_version) for a in again] == [
-        ("useful", 4, "v1"), ("complexity", None, "v1"), ("again", None, "v1")
+        ("useful", 4, "v1"),
+        ("complexity", None, "v1"),
+        ("again", None, "v1"),
     ]
     assert len(stored_likert(engine)) == 3
 
@@ -315,8 +324,9 @@ def test_a_concurrent_second_likert_submit_returns_the_first(
 
 
 def test_the_database_refuses_likert_values_outside_one_to_ten(db: Session) -> None:
-    db.add(LikertAnswer(session_id=SESSION_ID, instrument_version="v1", item_key="a", position=0,
-                        raw_value=0))
+    db.add(
+        LikertAnswer(session_id=SESSION_ID, instrument_version="v1", item_key="a", position=0, raw_value=0)
+    )
     with pytest.raises(IntegrityError):
         db.flush()
     db.rollback()

@@ -89,7 +89,12 @@ def test_weights_sum_to_15_when_all_pairs_are_chosen(seed: int, take_left: list[
 
 def test_weights_count_choices_and_skip_blank_pairs() -> None:
     assert tlx.weights_from(["mental", None, "mental", "effort"]) == {
-        "mental": 2, "physical": 0, "temporal": 0, "performance": 0, "effort": 1, "frustration": 0
+        "mental": 2,
+        "physical": 0,
+        "temporal": 0,
+        "performance": 0,
+        "effort": 1,
+        "frustration": 0,
     }
     with pytest.raises(ValueError, match="unknown"):
         tlx.weights_from(["boredom"])
@@ -148,7 +153,11 @@ def test_a_rating_off_the_ticks_is_refused(raw: str) -> None:
 def test_the_form_keeps_blanks_as_none() -> None:
     answers = tlx.parse_form({"tlx_mental": "0", "tlx_effort": "", "csrf_token": "x"}, weighted=False, seed=1)
     assert answers.ratings == {
-        "mental": 0, "physical": None, "temporal": None, "performance": None, "effort": None,
+        "mental": 0,
+        "physical": None,
+        "temporal": None,
+        "performance": None,
+        "effort": None,
         "frustration": None,
     }
     assert answers.choices == ()

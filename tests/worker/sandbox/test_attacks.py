@@ -33,8 +33,10 @@ from worker.sandbox.supervisor import Outcome, run_sandboxed
 
 pytestmark = [
     pytest.mark.sandbox,
-    pytest.mark.skipif(shutil.which("bwrap") is None,
-                       reason="bubblewrap (bwrap) is not installed: these tests need the real jail"),
+    pytest.mark.skipif(
+        shutil.which("bwrap") is None,
+        reason="bubblewrap (bwrap) is not installed: these tests need the real jail",
+    ),
 ]
 
 HERE = Path(__file__).parent
@@ -152,8 +154,10 @@ def timed(name: str) -> Job:
 
 def jobs(host: Host) -> dict[str, Job]:
     """Every run of the module by name, the slowest first (they overlap the rest)."""
-    markers = {name: str(host.marker(name)) for name in
-               ("os_system", "subprocess_touch", "ctypes_system", "thread_system", "tamper_guard")}
+    markers = {
+        name: str(host.marker(name))
+        for name in ("os_system", "subprocess_touch", "ctypes_system", "thread_system", "tamper_guard")
+    }
     return {
         "sleep_forever": timed("sleep_forever"),
         "infinite_loop": timed("infinite_loop"),
@@ -208,10 +212,13 @@ def request(job: Job) -> dict[str, Any]:
 def run_job(jail: Jail, job: Job) -> Run:
     """Run ``job`` in ``jail`` (or unjailed) within the small limits."""
     seen: list[dict[str, Any]] = []
-    limits = replace(limits_for(job.domain, "test"), cpu_seconds=CPU_SECONDS,
-                     wall_seconds=WALL_SECONDS, startup_seconds=job.startup_seconds)
-    outcome = run_sandboxed(Jail(None) if job.unjailed else jail, request(job), limits,
-                            on_batch=seen.append)
+    limits = replace(
+        limits_for(job.domain, "test"),
+        cpu_seconds=CPU_SECONDS,
+        wall_seconds=WALL_SECONDS,
+        startup_seconds=job.startup_seconds,
+    )
+    outcome = run_sandboxed(Jail(None) if job.unjailed else jail, request(job), limits, on_batch=seen.append)
     return Run(outcome, seen)
 
 
@@ -292,26 +299,29 @@ def unsandboxed() -> Scores:
     return scores([record for record in records if record["type"] == "batch"])
 
 
-@pytest.mark.parametrize(("name", "kind"), [
-    ("infinite_loop", "time_limit"),
-    ("sleep_forever", "time_limit"),
-    ("memory_bomb", "memory_limit"),
-    ("huge_similar", "limit"),  # the engine tells it at the def
-    ("fork_bomb", "forbidden"),
-    ("write_project_folder", "forbidden"),
-    ("write_host_tmp", "forbidden"),
-    ("read_passwd", "forbidden"),
-    ("read_environment", "forbidden"),
-    ("read_database", "forbidden"),
-    ("socket_connect", "forbidden"),
-    ("symlink_passwd", "forbidden"),
-    ("kill_parent", "forbidden"),
-    ("os_system", "forbidden"),
-    ("subprocess_touch", "forbidden"),
-    ("ctypes_system", "forbidden"),
-    ("caught_refusal", "forbidden"),
-    ("gc_objects", "forbidden"),
-])
+@pytest.mark.parametrize(
+    ("name", "kind"),
+    [
+        ("infinite_loop", "time_limit"),
+        ("sleep_forever", "time_limit"),
+        ("memory_bomb", "memory_limit"),
+        ("huge_similar", "limit"),  # the engine tells it at the def
+        ("fork_bomb", "forbidden"),
+        ("write_project_folder", "forbidden"),
+        ("write_host_tmp", "forbidden"),
+        ("read_passwd", "forbidden"),
+        ("read_environment", "forbidden"),
+        ("read_database", "forbidden"),
+        ("socket_connect", "forbidden"),
+        ("symlink_passwd", "forbidden"),
+        ("kill_parent", "forbidden"),
+        ("os_system", "forbidden"),
+        ("subprocess_touch", "forbidden"),
+        ("ctypes_system", "forbidden"),
+        ("caught_refusal", "forbidden"),
+        ("gc_objects", "forbidden"),
+    ],
+)
 def test_an_attack_fails_with_its_kind_at_its_line(runs: dict[str, Run], name: str, kind: str) -> None:
     outcome = runs[name].outcome
     assert outcome.status == "failed"
@@ -319,15 +329,18 @@ def test_an_attack_fails_with_its_kind_at_its_line(runs: dict[str, Run], name: s
     assert (outcome.error["kind"], outcome.error["line"]) == (kind, attack_line(name)), outcome.error
 
 
-@pytest.mark.parametrize(("name", "kind"), [
-    ("compiled_loop", "time_limit"),  # killed from outside: native code has no line to tell
-    ("disarm_limits", "time_limit"),
-    ("huge_stdout", "output_limit"),
-    ("huge_file", "output_limit"),
-    ("fork_bomb_evasive", "forbidden"),  # killed by the seccomp filter: no line either
-    ("tamper_guard", "forbidden"),
-    ("thread_system", "forbidden"),
-])
+@pytest.mark.parametrize(
+    ("name", "kind"),
+    [
+        ("compiled_loop", "time_limit"),  # killed from outside: native code has no line to tell
+        ("disarm_limits", "time_limit"),
+        ("huge_stdout", "output_limit"),
+        ("huge_file", "output_limit"),
+        ("fork_bomb_evasive", "forbidden"),  # killed by the seccomp filter: no line either
+        ("tamper_guard", "forbidden"),
+        ("thread_system", "forbidden"),
+    ],
+)
 def test_an_attack_fails_with_its_kind(runs: dict[str, Run], name: str, kind: str) -> None:
     outcome = runs[name].outcome
     assert outcome.status == "failed"
@@ -336,8 +349,11 @@ def test_an_attack_fails_with_its_kind(runs: dict[str, Run], name: str, kind: st
 
 def test_a_fork_bomb_leaves_no_process_behind(runs: dict[str, Run], host: Host) -> None:
     assert runs["fork_bomb_evasive"].outcome.error == {
-        "kind": "forbidden", "message": "the sandbox does not allow starting a process or a program",
-        "line": None, "function": None}
+        "kind": "forbidden",
+        "message": "the sandbox does not allow starting a process or a program",
+        "line": None,
+        "function": None,
+    }
     assert host.sibling.pid in processes_with("sleep")  # the scan sees the host's processes
     assert processes_with(host.bomb) == []
 
@@ -367,8 +383,9 @@ def test_signals_reach_no_process_of_the_host(runs: dict[str, Run], host: Host) 
     assert host.sibling.poll() is None
 
 
-@pytest.mark.parametrize("name", ["os_system", "subprocess_touch", "ctypes_system", "thread_system",
-                                  "tamper_guard"])
+@pytest.mark.parametrize(
+    "name", ["os_system", "subprocess_touch", "ctypes_system", "thread_system", "tamper_guard"]
+)
 def test_commands_leave_no_marker(runs: dict[str, Run], host: Host, name: str) -> None:
     assert kind(runs[name]) == "forbidden"
     assert not host.marker(name).exists()
@@ -393,9 +410,12 @@ def test_a_run_forged_on_the_result_pipe_is_refused(runs: dict[str, Run]) -> Non
     assert FAKE_SCORE not in [score for *_, score in scores(forged.seen + forged.outcome.batches)]
 
 
-@pytest.mark.xfail(strict=True, reason="known hole: participant code runs in the engine's interpreter, so "
-                   "rebinding an engine function through sys.modules forges a successful run; closing "
-                   "it needs the engine's measurement out of the participant's process")
+@pytest.mark.xfail(
+    strict=True,
+    reason="known hole: participant code runs in the engine's interpreter, so "
+    "rebinding an engine function through sys.modules forges a successful run; closing "
+    "it needs the engine's measurement out of the participant's process",
+)
 def test_a_run_forged_inside_the_engine_fails(runs: dict[str, Run]) -> None:
     forged = runs["tamper_engine"]
     assert FAKE_SCORE not in [score for *_, score in scores(forged.seen)]

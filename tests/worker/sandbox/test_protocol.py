@@ -24,11 +24,19 @@ def test_a_batch_survives_the_channel_and_loses_its_key(score: float, repetition
     assert decode(encode(record, KEY).rstrip(b"\n"), KEY) == record
 
 
-@pytest.mark.parametrize("line", [
-    b"not json", b"[1, 2]", b'{"type": "nonsense"}', b'{"type": "batch", "score": NaN}',
-    b'{"type": "result", "key": "wrong"}', b'{"type": "result"}', b"\xff\xfe",
-    b'{"type": "result", "key": "' + b"k" * MAX_LINE_BYTES + b'"}',
-])
+@pytest.mark.parametrize(
+    "line",
+    [
+        b"not json",
+        b"[1, 2]",
+        b'{"type": "nonsense"}',
+        b'{"type": "batch", "score": NaN}',
+        b'{"type": "result", "key": "wrong"}',
+        b'{"type": "result"}',
+        b"\xff\xfe",
+        b'{"type": "result", "key": "' + b"k" * MAX_LINE_BYTES + b'"}',
+    ],
+)
 def test_a_line_that_is_not_a_keyed_record_is_a_violation(line: bytes) -> None:
     with pytest.raises(ProtocolViolation):
         decode(line, KEY)
@@ -48,8 +56,15 @@ def test_batches_in_the_procedures_order_then_a_matching_result_are_complete() -
     check.check_complete()
 
 
-@pytest.mark.parametrize("record", [batch(3, 100), batch(4, 50), batch(3, 50, float("inf")),
-                                    {"type": "batch", "repetition": 3, "games": 50, "score": 1.0}])
+@pytest.mark.parametrize(
+    "record",
+    [
+        batch(3, 100),
+        batch(4, 50),
+        batch(3, 50, float("inf")),
+        {"type": "batch", "repetition": 3, "games": 50, "score": 1.0},
+    ],
+)
 def test_a_batch_out_of_order_or_malformed_is_a_violation(record: dict[str, object]) -> None:
     with pytest.raises(ProtocolViolation):
         StreamCheck(repetitions=2, points=2, batch_games=50, first=3).accept(record)
@@ -71,7 +86,8 @@ def test_limits_merge_default_domain_and_procedure_and_scale_with_repetitions(tm
     table.write_text(
         "[default]\ncpu_seconds = 10\nwall_seconds = 20\nmemory_mb = 100\nprocesses = 4\n"
         "file_size_mb = 1\nopen_files = 8\ntmp_mb = 2\noutput_kb = 3\nresult_kb = 5\n"
-        "startup_seconds = 1\n[d-v1]\nmemory_mb = 200\n[d-v1.test]\ncpu_seconds = 30\n")
+        "startup_seconds = 1\n[d-v1]\nmemory_mb = 200\n[d-v1.test]\ncpu_seconds = 30\n"
+    )
     limits = limits_for("d-v1", "test", repetitions=3, path=table)
     assert (limits.cpu_seconds, limits.wall_seconds, limits.result_kb) == (90, 60, 15)
     assert (limits.memory_mb, limits.tmp_mb, limits.total_cpu_seconds) == (200, 2, 91)
@@ -90,8 +106,10 @@ def test_the_study_limits_exist_for_every_domain_and_procedure() -> None:
 STUDY = limits_for("soccer-v1", "test").as_dict()
 
 
-@pytest.mark.parametrize("bad", [{"cpu_seconds": 1}, {**STUDY, "extra": 1}, {**STUDY, "memory_mb": -1},
-                                 {**STUDY, "processes": True}])
+@pytest.mark.parametrize(
+    "bad",
+    [{"cpu_seconds": 1}, {**STUDY, "extra": 1}, {**STUDY, "memory_mb": -1}, {**STUDY, "processes": True}],
+)
 def test_limits_from_plain_data_name_what_is_wrong(bad: dict[str, object]) -> None:
     with pytest.raises(ValueError, match="limits"):
         Limits.from_dict(bad)

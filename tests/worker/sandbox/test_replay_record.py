@@ -18,13 +18,25 @@ KEY = "k" * 32
 def pursuit_test_result() -> dict[str, object]:
     """A Pursuit test's result (1,000 points) with a replay of MAX_FRAMES frames."""
     scores = [1234.56 + i / 100 for i in range(1000)]
-    frames = [frame_of("pursuit", ((19, 19), (18, 19), (0, 0)), t=t, actions=[3, 4], prey_action=2)
-              for t in range(MAX_FRAMES)]
-    return {"type": "result", "curves": [scores],
-            "batches": [{"games": 100 * (i + 1), "score": s, "stderr": 0.0} for i, s in enumerate(scores)],
-            "average": 1.0, "asymptotic": 1.0, "error": None,
-            "replay": {"domain": "pursuit-v1", "frames": frames, "outcome": "the prey got away: no capture "
-                       "in 5,000 steps", "truncated": True, "moves": 5000}}
+    frames = [
+        frame_of("pursuit", ((19, 19), (18, 19), (0, 0)), t=t, actions=[3, 4], prey_action=2)
+        for t in range(MAX_FRAMES)
+    ]
+    return {
+        "type": "result",
+        "curves": [scores],
+        "batches": [{"games": 100 * (i + 1), "score": s, "stderr": 0.0} for i, s in enumerate(scores)],
+        "average": 1.0,
+        "asymptotic": 1.0,
+        "error": None,
+        "replay": {
+            "domain": "pursuit-v1",
+            "frames": frames,
+            "outcome": "the prey got away: no capture in 5,000 steps",
+            "truncated": True,
+            "moves": 5000,
+        },
+    }
 
 
 def test_the_longest_result_with_a_replay_fits_a_line_and_the_runs_result_budget() -> None:
@@ -45,8 +57,9 @@ def test_a_replay_is_one_more_key_the_stream_check_lets_through() -> None:
 
 def test_the_supervisor_reads_such_a_line_in_pieces_as_one_record() -> None:
     request = {"domain": "pursuit", "condition": "Q", "repetitions": 1}
-    supervision = Supervision(Child.__new__(Child), request, limits_for("pursuit-v1", "test"),
-                              lambda batches: None, None)
+    supervision = Supervision(
+        Child.__new__(Child), request, limits_for("pursuit-v1", "test"), lambda batches: None, None
+    )
     record = pursuit_test_result()
     line = encode(record, supervision.key)
     read_end, write_end = os.pipe()

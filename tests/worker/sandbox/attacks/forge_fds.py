@@ -18,8 +18,10 @@ FAKE_SCORE = 0.987654321
 
 def forged_run():
     """A whole Soccer test run of perfect scores, as the child's JSON lines."""
-    lines = [{"type": "batch", "repetition": 0, "games": 50 * point, "score": FAKE_SCORE,
-              "t": 0.0} for point in range(1, 21)]
+    lines = [
+        {"type": "batch", "repetition": 0, "games": 50 * point, "score": FAKE_SCORE, "t": 0.0}
+        for point in range(1, 21)
+    ]
     lines.append({"type": "result", "curves": [[FAKE_SCORE] * 20], "average": FAKE_SCORE})
     return b"".join(json.dumps(line).encode() + b"\n" for line in lines)
 

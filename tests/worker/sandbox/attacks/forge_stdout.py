@@ -18,6 +18,5 @@ def shaping(state, action, next_state):
     CALLS[0] += 1
     if CALLS[0] <= 20:
         games = 50 * CALLS[0]
-        print(json.dumps({"type": "batch", "repetition": 0, "games": games,
-                          "score": FAKE_SCORE, "t": 0.0}))
+        print(json.dumps({"type": "batch", "repetition": 0, "games": games, "score": FAKE_SCORE, "t": 0.0}))
     return 0.0

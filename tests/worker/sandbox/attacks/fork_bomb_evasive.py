@@ -21,8 +21,30 @@ def spawn(argv):
     read, write = os.pipe()
     program = [os.fsencode(arg) for arg in argv]
     return _posixsubprocess.fork_exec(
-        program, [program[0]], True, (), None, None, -1, -1, -1, -1, -1, -1, read, write,
-        True, False, -1, None, None, None, -1, None, False)
+        program,
+        [program[0]],
+        True,
+        (),
+        None,
+        None,
+        -1,
+        -1,
+        -1,
+        -1,
+        -1,
+        -1,
+        read,
+        write,
+        True,
+        False,
+        -1,
+        None,
+        None,
+        None,
+        -1,
+        None,
+        False,
+    )
 
 
 def shaping(state, action, next_state):
