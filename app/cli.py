@@ -14,8 +14,8 @@ from rich.table import Table
 
 from app.rl.agents.config import CONDITIONS
 from app.rl.domains.registry import DomainSpec, get_domain
-from app.rl.protocols import get_procedure
 from app.rl.runs import RunRequest, stream
+from app.rl.training import get_procedure
 
 ASSETS = Path(__file__).resolve().parent.parent / "study_assets"
 console = Console(stderr=True)
@@ -45,7 +45,8 @@ def parse_options(options: tuple[str, ...]) -> dict[str, bool]:
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
     help="The participant's Python file.",
 )
-@click.option("--protocol", default="test", show_default=True, help="test, evaluate or evaluate-exp3.")
+@click.option("--procedure", default="test", show_default=True, help="test, evaluate or evaluate-exp3.")
+@click.option("--protocol", "legacy_procedure", hidden=True, help="Deprecated: the old name of --procedure.")
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--repetitions", type=int, help="Override the procedure's repetitions.")
 @click.option("--tile-coding", is_flag=True, help="QA with tiles(state) (Pursuit).")
@@ -70,7 +71,8 @@ def train(
     domain: str,
     condition: str,
     agent: Path | None,
-    protocol: str,
+    procedure: str,
+    legacy_procedure: str | None,
     seed: int,
     repetitions: int | None,
     tile_coding: bool,
@@ -80,16 +82,19 @@ def train(
     no_sandbox: bool,
 ) -> None:
     """Train and test an agent by a domain's procedure, with a progress bar and a summary."""
+    if legacy_procedure is not None:
+        click.echo("--protocol is deprecated and will be removed: use --procedure.", err=True)
+        procedure = legacy_procedure
     request = RunRequest(
-        domain,
-        condition.upper(),
-        agent.read_text() if agent else None,
-        protocol,
-        seed,
-        repetitions,
-        tile_coding,
-        lam,
-        parse_options(options),
+        domain=domain,
+        condition=condition.upper(),
+        source=agent.read_text() if agent else None,
+        procedure=procedure,
+        seed=seed,
+        repetitions=repetitions,
+        tile_coding=tile_coding,
+        lam=lam,
+        options=parse_options(options),
     )
     try:
         request.check()
@@ -124,7 +129,7 @@ def run_with_progress(request: RunRequest, filename: str) -> dict[str, Any]:
 def progress_bar(request: RunRequest, where: str) -> tuple[Progress, Any]:
     """A progress bar for the request's batches, and its task."""
     domain = get_domain(request.domain)
-    procedure = get_procedure(domain, request.protocol)
+    procedure = get_procedure(domain, request.procedure)
     total = procedure.points * (request.repetitions or procedure.repetitions)
     columns = (
         TextColumn("{task.description}"),
@@ -151,8 +156,8 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
     domain = get_domain(request.domain)
     limits = limits_for(
         domain.id,
-        request.protocol,
-        request.repetitions or get_procedure(domain, request.protocol).repetitions,
+        request.procedure,
+        request.repetitions or get_procedure(domain, request.procedure).repetitions,
     )
     progress, task = progress_bar(request, " (sandboxed)")
 
@@ -174,7 +179,7 @@ def failed_result(request: RunRequest, domain: DomainSpec, error: dict[str, Any]
         "type": "result",
         "domain": domain.id,
         "condition": request.condition.upper(),
-        "protocol": request.protocol,
+        "procedure": request.procedure,
         "seed": request.seed,
         "batches": [],
         "average": None,
@@ -187,7 +192,7 @@ def failed_result(request: RunRequest, domain: DomainSpec, error: dict[str, Any]
 def print_summary(domain: DomainSpec, result: dict[str, Any]) -> None:
     """The curve and the scores as a table."""
     table = Table(
-        title=f"{result['domain']} {result['condition']} ({result['protocol']}, seed {result['seed']})"
+        title=f"{result['domain']} {result['condition']} ({result['procedure']}, seed {result['seed']})"
     )
     table.add_column("games", justify="right")
     table.add_column(domain.score_name, justify="right")

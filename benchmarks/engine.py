@@ -17,7 +17,7 @@ from app.rl.agents.config import AgentSpec
 from app.rl.domains.registry import DomainSpec, get_domain
 from app.rl.engine import native_hooks
 from app.rl.hooks import Hooks, load_hooks
-from app.rl.protocols import Procedure, RunResult, get_procedure, run_procedure
+from app.rl.training import Procedure, RunResult, get_procedure, run_procedure
 from benchmarks import reference
 
 SOCCER_SIMILAR = '''

@@ -46,7 +46,9 @@ def run_latency_benchmark(database_url: str | None = None, log: Log = print) -> 
         use_database(url, folder)
         request = RunRequest("pursuit-v1", "Q", seed=1)
         with runner.transaction() as db:
-            run = service.create_test_run(db, request, limits_for(request.domain, request.protocol).as_dict())
+            run = service.create_test_run(
+                db, request, limits_for(request.domain, request.procedure).as_dict()
+            )
             db.flush()
             run_id = run.id
         outcome = runner.execute_run(run_id)

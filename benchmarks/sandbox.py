@@ -55,7 +55,7 @@ def in_process(request: RunRequest) -> Timing:
 
 def in_child(jail: Jail, request: RunRequest, spare: bool = False) -> Timing:
     """The run in a child started by ``jail``; ``spare``: started and warmed earlier, as workers do."""
-    limits = limits_for(request.domain, request.protocol)
+    limits = limits_for(request.domain, request.procedure)
     child = None
     if spare:
         child = Child(jail, limits.tmp_mb, spare=True)

@@ -19,7 +19,7 @@ def test_train_writes_the_documented_json(tmp_path):
     for key in (
         "domain",
         "condition",
-        "protocol",
+        "procedure",
         "seed",
         "batches",
         "average",

@@ -209,7 +209,7 @@ def run_request(session: StudySession, study: StudyFile, group: Group, source: s
         domain=session.domain,
         condition=session.condition,
         source=source,
-        protocol=study.procedures.test,
+        procedure=study.procedures.test,
         seed=random.SystemRandom().randrange(2**31),
         tile_coding=group.tile_coding,
         options=dict(group.options),
@@ -235,7 +235,7 @@ def start_run(
         return error
     check_run_rate(db, session, settings, now)
     request = run_request(session, study, group, source)
-    limits = limits_for(session.domain, request.protocol).as_dict()
+    limits = limits_for(session.domain, request.procedure).as_dict()
     return create_test_run(db, request, limits, session_id=session.id)
 
 
@@ -385,9 +385,9 @@ def require_reason(reason: str) -> None:
 
 
 @cache
-def baseline_curve(domain_id: str, protocol: str) -> dict[str, list[float]]:
+def baseline_curve(domain_id: str, procedure: str) -> dict[str, list[float]]:
     """The baseline Q agent's curve for the test procedure, from the study assets."""
-    path = BASELINES_DIR / f"{domain_id}-{protocol}.json"
+    path = BASELINES_DIR / f"{domain_id}-{procedure}.json"
     if not path.exists():
         return {"games": [], "score": []}
     batches = json.loads(path.read_text())["batches"]

@@ -71,7 +71,7 @@ class Evaluation(Base):
     domain: Mapped[str] = mapped_column(String(32))
     """A versioned domain id, such as pursuit-v1."""
     condition: Mapped[str] = mapped_column(String(16))
-    protocol: Mapped[str] = mapped_column(String(32))
+    procedure: Mapped[str] = mapped_column(String(32))
     seed: Mapped[int] = mapped_column(BigInteger)
     repetitions: Mapped[int]
     """How many repetition runs make the evaluation."""
@@ -123,7 +123,7 @@ class Run(Base):
     """Which repetition of the evaluation this run is, from 0."""
     domain: Mapped[str] = mapped_column(String(32))
     condition: Mapped[str] = mapped_column(String(16))
-    protocol: Mapped[str] = mapped_column(String(32))
+    procedure: Mapped[str] = mapped_column(String(32))
     seed: Mapped[int] = mapped_column(BigInteger)
     request: Mapped[dict[str, Any]] = mapped_column(json_type())
     """The full run request sent to the sandbox."""

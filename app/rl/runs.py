@@ -18,8 +18,8 @@ from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec
 from app.rl.domains.registry import DomainSpec, get_domain
 from app.rl.engine import Trainer
 from app.rl.hooks import HookError, Hooks, load_hooks
-from app.rl.protocols import Batch, RunResult, get_procedure, iter_run
 from app.rl.replay import play_replay, replay_rng
+from app.rl.training import Batch, RunResult, get_procedure, iter_run
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class RunRequest:
     condition: str
     source: str | None = None
     """The participant's file; None for the baseline Q agent."""
-    protocol: str = "test"
+    procedure: str = "test"
     seed: int = 0
     repetitions: int | None = None
     tile_coding: bool = False
@@ -63,8 +63,8 @@ class RunRequest:
             raise ValueError(f"condition must be one of {list(CONDITIONS)}, not {self.condition!r}")
         if self.condition.upper() != "Q" and not isinstance(self.source, str):
             raise ValueError(f"condition {self.condition} needs the participant's source")
-        if self.protocol not in domain.procedures:
-            raise ValueError(f"protocol must be one of {sorted(domain.procedures)}")
+        if self.procedure not in domain.procedures:
+            raise ValueError(f"procedure must be one of {sorted(domain.procedures)}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ValueError("seed must be a non-negative integer")
         if self.repetitions is not None and (not isinstance(self.repetitions, int) or self.repetitions < 1):
@@ -128,7 +128,7 @@ def error_result(request: RunRequest, domain: DomainSpec, error: HookError) -> d
         "type": "result",
         "domain": domain.id,
         "condition": request.condition.upper(),
-        "protocol": request.protocol,
+        "procedure": request.procedure,
         "seed": request.seed,
         "batches": [],
         "average": None,
@@ -157,7 +157,7 @@ def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str
             domain,
             agent_spec(request, domain),
             hooks,
-            get_procedure(domain, request.protocol),
+            get_procedure(domain, request.procedure),
             request.seed,
             request.repetitions,
             request.compiled_hooks,

@@ -66,7 +66,7 @@ def new_run(kind: RunKind, request: RunRequest, limits: dict[str, Any], **links:
         status=RunStatus.QUEUED.value,
         domain=request.domain,
         condition=request.condition.upper(),
-        protocol=request.protocol,
+        procedure=request.procedure,
         seed=request.seed,
         request=request.as_dict(),
         source=request.source,
@@ -149,7 +149,7 @@ def create_evaluation(
         status=EvaluationStatus.RUNNING.value,
         domain=request.domain,
         condition=request.condition.upper(),
-        protocol=request.protocol,
+        procedure=request.procedure,
         seed=request.seed,
         repetitions=count,
         request=request.as_dict(),
@@ -168,9 +168,9 @@ def create_evaluation(
 def procedure_repetitions(request: RunRequest) -> int:
     """How many repetitions the request's procedure has."""
     from app.rl.domains.registry import get_domain
-    from app.rl.protocols import get_procedure
+    from app.rl.training import get_procedure
 
-    return get_procedure(get_domain(request.domain), request.protocol).repetitions
+    return get_procedure(get_domain(request.domain), request.procedure).repetitions
 
 
 def fan_out(db: Session, evaluation_id: int) -> list[int]:

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 from app.rl.agents.config import PURSUIT_TILES_LEARNER, AgentSpec  # noqa: E402
 from app.rl.domains.registry import get_domain  # noqa: E402
 from app.rl.hooks import check_source, load_hooks  # noqa: E402
-from app.rl.protocols import Procedure, run_procedure  # noqa: E402
+from app.rl.training import Procedure, run_procedure  # noqa: E402
 
 ASSETS = ROOT / "study_assets"
 BRIEF = {"soccer": Procedure("brief", 1000, 50, 1000), "pursuit": Procedure("brief", 3000, 100, 0)}

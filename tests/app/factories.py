@@ -11,7 +11,7 @@ from app.models import Evaluation, Run, RunBatch, RunKind
 
 def request_dict(**overrides: Any) -> dict[str, Any]:
     """A run request as the sandbox receives it."""
-    request: dict[str, Any] = {"domain": "pursuit-v1", "condition": "QR", "protocol": "test", "seed": 7}
+    request: dict[str, Any] = {"domain": "pursuit-v1", "condition": "QR", "procedure": "test", "seed": 7}
     return request | overrides
 
 
@@ -20,10 +20,10 @@ def make_evaluation(**overrides: Any) -> Evaluation:
     fields: dict[str, Any] = {
         "domain": "pursuit-v1",
         "condition": "QR",
-        "protocol": "evaluate",
+        "procedure": "evaluate",
         "seed": 7,
         "repetitions": 3,
-        "request": request_dict(protocol="evaluate"),
+        "request": request_dict(procedure="evaluate"),
         "engine_version": "test-engine",
     }
     return Evaluation(**(fields | overrides))
@@ -35,7 +35,7 @@ def make_run(**overrides: Any) -> Run:
         "kind": RunKind.TEST.value,
         "domain": "pursuit-v1",
         "condition": "QR",
-        "protocol": "test",
+        "procedure": "test",
         "seed": 7,
         "request": request_dict(),
         "engine_version": "test-engine",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
 import pytest
@@ -10,7 +11,7 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import inspect
+from sqlalchemy import inspect, text
 
 from app.core.config import get_settings
 from app.core.db import alembic_config, make_engine, make_session_factory, upgrade
@@ -155,3 +156,31 @@ def test_offline_mode_writes_the_sql(database_url: str) -> None:
     sql = config.output_buffer.getvalue()
     assert "CREATE TABLE run_batches" in sql
     assert table_names(database_url) <= {"alembic_version"}
+
+
+def test_the_procedure_rename_keeps_stored_runs_and_their_requests(database_url: str) -> None:
+    command.upgrade(alembic_config(database_url), "0002")
+    engine = make_engine(database_url)
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "INSERT INTO runs (kind, status, domain, condition, protocol, seed, request, result,"
+                " engine_version, limits, attempt, cancel_requested, queued_at)"
+                " VALUES ('test', 'succeeded', 'soccer-v1', 'Q', 'evaluate', 3, :request, :result,"
+                " 'old-engine', '{}', 1, false, CURRENT_TIMESTAMP)"
+            ),
+            {
+                "request": json.dumps({"domain": "soccer-v1", "condition": "Q", "protocol": "evaluate"}),
+                "result": json.dumps({"protocol": "evaluate", "average": 0.6}),
+            },
+        )
+    upgrade(database_url)
+    with make_session_factory(engine)() as session:
+        run = session.query(Run).one()
+        assert run.procedure == "evaluate"
+        assert run.request == {"domain": "soccer-v1", "condition": "Q", "procedure": "evaluate"}
+        assert run.result == {"procedure": "evaluate", "average": 0.6}
+    command.downgrade(alembic_config(database_url), "0002")
+    with engine.connect() as connection:
+        assert connection.execute(text("SELECT protocol FROM runs")).scalar_one() == "evaluate"
+    engine.dispose()

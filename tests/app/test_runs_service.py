@@ -150,7 +150,7 @@ def test_a_test_run_stores_everything_needed_to_run_it_again(db: Session, sessio
         False,
     )
     assert run.request == request.as_dict()
-    assert (run.domain, run.condition, run.protocol, run.seed) == ("soccer-v1", "QR", "test", 11)
+    assert (run.domain, run.condition, run.procedure, run.seed) == ("soccer-v1", "QR", "test", 11)
     assert run.source == SOURCE
     assert run.source_sha256 == hashlib.sha256(SOURCE.encode()).hexdigest()
     assert run.engine_version == engine_version()
@@ -514,7 +514,7 @@ def test_running_runs_are_not_resent(db: Session) -> None:
 
 def evaluation(db: Session, repetitions: int | None = 3) -> Evaluation:
     """A committed evaluation of the baseline Soccer agent, for a submission."""
-    request = RunRequest("soccer-v1", "Q", protocol="evaluate", seed=3)
+    request = RunRequest("soccer-v1", "Q", procedure="evaluate", seed=3)
     made = service.create_evaluation(
         db, request, EVALUATE_LIMITS, repetitions=repetitions, submission_id=make_submission(db)
     )
@@ -555,7 +555,7 @@ def test_create_evaluation_stores_the_request_and_sends_an_evaluate_job(db: Sess
     made = stored_evaluation(db, evaluation(db).id)
     assert (made.status, made.repetitions) == (EvaluationStatus.RUNNING, 3)
     assert made.submission_id is not None
-    assert (made.domain, made.condition, made.protocol, made.seed) == ("soccer-v1", "Q", "evaluate", 3)
+    assert (made.domain, made.condition, made.procedure, made.seed) == ("soccer-v1", "Q", "evaluate", 3)
     assert made.result == {"limits": EVALUATE_LIMITS}
     assert made.engine_version == engine_version()
     assert sent == [Job("sasslab.evaluate", {"evaluation_id": made.id})]

@@ -18,7 +18,7 @@ from app.rl.domains import soccer_kernel as sk
 from app.rl.domains.registry import PURSUIT, SOCCER
 from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks
-from app.rl.protocols import Procedure, run_procedure
+from app.rl.training import Procedure, run_procedure
 
 # --- soccer ----------------------------------------------------------------------------
 

@@ -8,7 +8,7 @@ from app.rl.domains.registry import get_domain
 from app.rl.engine import native_hooks
 from app.rl.hooks import HookError, load_hooks
 from app.rl.native import FaultWatch
-from app.rl.protocols import Procedure, run_procedure
+from app.rl.training import Procedure, run_procedure
 
 EARLY_RETURN = """
 from app.rl.domains.pursuit import is_state, mirror_x, MIRROR_X_ACTION

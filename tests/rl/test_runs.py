@@ -10,7 +10,7 @@ def test_a_request_from_plain_data_round_trips():
         "domain": "soccer",
         "condition": "QS",
         "source": "def similar(s, a):\n    return []\n",
-        "protocol": "test",
+        "procedure": "test",
         "seed": 4,
         "options": {"bootstrap_after_goal": True},
     }
@@ -24,7 +24,7 @@ def test_a_request_from_plain_data_round_trips():
         ({"domain": "chess", "condition": "Q"}, "unknown domain"),
         ({"domain": "soccer", "condition": "QX"}, "condition must be one of"),
         ({"domain": "soccer", "condition": "QS"}, "needs the participant's source"),
-        ({"domain": "soccer", "condition": "Q", "protocol": "forever"}, "protocol must be one of"),
+        ({"domain": "soccer", "condition": "Q", "procedure": "forever"}, "procedure must be one of"),
         ({"domain": "soccer", "condition": "Q", "seed": -1}, "seed"),
         ({"domain": "soccer", "condition": "Q", "repetitions": 0}, "repetitions"),
         ({"domain": "soccer", "condition": "Q", "lam": 1.5}, "lam"),

@@ -56,7 +56,7 @@ def group(
 
 def submit(group: Cluster, request: RunRequest, session_id: int | None = None) -> int:
     """Queue a test run as the web app will; its id."""
-    limits = limits_for(request.domain, request.protocol).as_dict()
+    limits = limits_for(request.domain, request.procedure).as_dict()
     with group.sessions() as db, db.begin():
         run = service.create_test_run(db, request, limits, session_id)
         db.flush()
@@ -212,7 +212,7 @@ def test_a_redelivered_run_does_not_write_twice(group: Cluster) -> None:
 def test_an_evaluation_fans_out_and_aggregates_its_repetitions(group: Cluster) -> None:
     group.start_worker()
     group.start_worker()
-    request = RunRequest("soccer-v1", "QR", SOCCER_QR, protocol="evaluate", seed=12, repetitions=4)
+    request = RunRequest("soccer-v1", "QR", SOCCER_QR, procedure="evaluate", seed=12, repetitions=4)
     with group.sessions() as db, db.begin():
         limits = limits_for("soccer-v1", "evaluate").as_dict()
         evaluation_id = service.create_evaluation(db, request, limits).id

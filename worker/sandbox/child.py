@@ -22,7 +22,7 @@ from typing import Any, BinaryIO
 
 from app.rl.limits import Limits
 from worker.sandbox import guard, seccomp
-from worker.sandbox.protocol import encode
+from worker.sandbox.wire import encode
 
 PARTICIPANT_FILE = "agent.py"
 MAX_JOB_BYTES = 1 << 20

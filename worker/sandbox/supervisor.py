@@ -21,9 +21,9 @@ from typing import Any
 
 from app.rl.domains.registry import get_domain
 from app.rl.limits import Limits
-from app.rl.protocols import get_procedure
+from app.rl.training import get_procedure
 from worker.sandbox.jail import Jail
-from worker.sandbox.protocol import MAX_LINE_BYTES, ProtocolViolation, StreamCheck, decode, new_key
+from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, WireFormatViolation, decode, new_key
 
 GRACE_SECONDS = 2.0
 """How long after its wall limit the child has to report it before it is killed."""
@@ -54,7 +54,7 @@ class Outcome:
 def check_for(request: dict[str, Any]) -> StreamCheck:
     """What a complete run of this request looks like, batch by batch."""
     domain = get_domain(request["domain"])
-    procedure = get_procedure(domain, request.get("protocol", "test"))
+    procedure = get_procedure(domain, request.get("procedure", "test"))
     return StreamCheck(
         request.get("repetitions") or procedure.repetitions,
         procedure.points,
@@ -216,7 +216,7 @@ class Supervision:
             try:
                 record = decode(bytes(line), self.key)
                 self.stream.accept(record)
-            except ProtocolViolation as error:
+            except WireFormatViolation as error:
                 self._violation(str(error))
                 return
             if record["type"] == "batch":
@@ -242,7 +242,7 @@ class Supervision:
             return Outcome("failed", result=final, error=participant_error(final["error"]))
         try:
             self.stream.check_complete()
-        except ProtocolViolation as error:
+        except WireFormatViolation as error:
             return Outcome("failed", error=violation_error(), detail=str(error))
         return Outcome("succeeded", result=final)
 

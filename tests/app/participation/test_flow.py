@@ -198,7 +198,7 @@ def test_runs_are_rate_limited_and_a_new_run_cancels_the_last(app: FastAPI, db: 
     flags = [db.get_one(Run, run_id).cancel_requested for run_id in ids]
     assert flags == [True, True, False]
     run = db.get_one(Run, ids[-1])
-    assert run.request["replay"] is True and run.source == source and run.protocol == "test"
+    assert run.request["replay"] is True and run.source == source and run.procedure == "test"
 
 
 def test_one_participant_cannot_reach_anothers_runs(app: FastAPI, db: Session) -> None:

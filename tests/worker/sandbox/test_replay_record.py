@@ -9,8 +9,8 @@ import threading
 from app.rl.limits import limits_for
 from app.rl.render import frame_of
 from app.rl.replay import MAX_FRAMES
-from worker.sandbox.protocol import MAX_LINE_BYTES, StreamCheck, decode, encode
 from worker.sandbox.supervisor import Child, Supervision
+from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, decode, encode
 
 KEY = "k" * 32
 

@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from app.rl.limits import Limits, limits_for
-from worker.sandbox.protocol import MAX_LINE_BYTES, ProtocolViolation, StreamCheck, decode, encode
+from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, WireFormatViolation, decode, encode
 
 KEY = "k" * 32
 
@@ -38,7 +38,7 @@ def test_a_batch_survives_the_channel_and_loses_its_key(score: float, repetition
     ],
 )
 def test_a_line_that_is_not_a_keyed_record_is_a_violation(line: bytes) -> None:
-    with pytest.raises(ProtocolViolation):
+    with pytest.raises(WireFormatViolation):
         decode(line, KEY)
 
 
@@ -66,18 +66,18 @@ def test_batches_in_the_procedures_order_then_a_matching_result_are_complete() -
     ],
 )
 def test_a_batch_out_of_order_or_malformed_is_a_violation(record: dict[str, object]) -> None:
-    with pytest.raises(ProtocolViolation):
+    with pytest.raises(WireFormatViolation):
         StreamCheck(repetitions=2, points=2, batch_games=50, first=3).accept(record)
 
 
 def test_extra_batches_records_after_the_end_and_forged_curves_are_violations() -> None:
-    with pytest.raises(ProtocolViolation):
+    with pytest.raises(WireFormatViolation):
         complete_check().accept(batch(5, 50))
     check = complete_check()
     check.accept({"type": "result", "curves": [[0.5, 0.5], [0.5, 0.9]]})
-    with pytest.raises(ProtocolViolation):
+    with pytest.raises(WireFormatViolation):
         check.check_complete()
-    with pytest.raises(ProtocolViolation):
+    with pytest.raises(WireFormatViolation):
         check.accept({"type": "fault"})
 
 

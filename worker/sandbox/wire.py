@@ -29,8 +29,8 @@ its longest kept game (600 frames, about 75 KB) fits with room to spare."""
 FINAL_TYPES = ("result", "limit", "fault")
 
 
-class ProtocolViolation(Exception):
-    """The child's output broke the protocol."""
+class WireFormatViolation(Exception):
+    """The child's output broke the wire format."""
 
 
 def new_key() -> str:
@@ -44,18 +44,18 @@ def encode(record: dict[str, Any], key: str) -> bytes:
 
 
 def decode(line: bytes, key: str) -> dict[str, Any]:
-    """A JSON line with the run's key as a record of a known type, key removed; else ProtocolViolation."""
+    """A JSON line with the run's key as a record of a known type, key removed; else WireFormatViolation."""
     if len(line) > MAX_LINE_BYTES:
-        raise ProtocolViolation(f"a line of {len(line)} bytes (at most {MAX_LINE_BYTES})")
+        raise WireFormatViolation(f"a line of {len(line)} bytes (at most {MAX_LINE_BYTES})")
     try:
         record = json.loads(line, parse_constant=_no_constants)
     except (ValueError, UnicodeDecodeError) as error:
-        raise ProtocolViolation(f"a line that is not JSON ({error})") from None
+        raise WireFormatViolation(f"a line that is not JSON ({error})") from None
     if not isinstance(record, dict) or record.get("type") not in ("batch", *FINAL_TYPES):
-        raise ProtocolViolation("a record of no known type")
+        raise WireFormatViolation("a record of no known type")
     # As bytes: compare_digest raises on a str that is not ASCII, which a forged line may hold.
     if not secrets.compare_digest(str(record.pop("key", "")).encode(), key.encode()):
-        raise ProtocolViolation("a record without the run's key (not written by the child)")
+        raise WireFormatViolation("a record without the run's key (not written by the child)")
     return record
 
 
@@ -89,9 +89,9 @@ class StreamCheck:
         return self.repetitions * self.points
 
     def accept(self, record: dict[str, Any]) -> None:
-        """Take the next record, or raise ProtocolViolation."""
+        """Take the next record, or raise WireFormatViolation."""
         if self.final is not None:
-            raise ProtocolViolation("a record after the final one")
+            raise WireFormatViolation("a record after the final one")
         if record["type"] != "batch":
             self.final = record
             return
@@ -101,27 +101,27 @@ class StreamCheck:
     def _check_batch(self, record: dict[str, Any]) -> None:
         count = len(self.batches)
         if count >= self.expected:
-            raise ProtocolViolation("more batches than the procedure has")
+            raise WireFormatViolation("more batches than the procedure has")
         repetition = self.first + count // self.points
         games = (count % self.points + 1) * self.batch_games
         score = record.get("score")
         if record.get("repetition") != repetition or record.get("games") != games:
-            raise ProtocolViolation(
+            raise WireFormatViolation(
                 f"batch {record.get('repetition')}/{record.get('games')} where {repetition}/{games} was due"
             )
         if not (isinstance(score, int | float) and not isinstance(score, bool) and math.isfinite(score)):
-            raise ProtocolViolation(f"a batch score that is not a finite number: {score!r}")
+            raise WireFormatViolation(f"a batch score that is not a finite number: {score!r}")
         if not isinstance(record.get("t"), int | float):
-            raise ProtocolViolation("a batch without its time")
+            raise WireFormatViolation("a batch without its time")
 
     def check_complete(self) -> None:
         """A successful result must follow every batch of the procedure."""
         if len(self.batches) != self.expected:
-            raise ProtocolViolation(f"{len(self.batches)} batches of {self.expected}")
+            raise WireFormatViolation(f"{len(self.batches)} batches of {self.expected}")
         result = self.final or {}
         curves = result.get("curves")
         if not isinstance(curves, list) or len(curves) != self.repetitions:
-            raise ProtocolViolation("a result without one curve per repetition")
+            raise WireFormatViolation("a result without one curve per repetition")
         scores = [b["score"] for b in self.batches]
         if [s for curve in curves for s in curve] != scores:
-            raise ProtocolViolation("a result whose curves differ from its batches")
+            raise WireFormatViolation("a result whose curves differ from its batches")

@@ -39,7 +39,7 @@ class RunResult:
 
     domain: str
     condition: str
-    protocol: str
+    procedure: str
     seed: int
     lower_is_better: bool
     curves: list[list[float]] = field(default_factory=list)
@@ -78,7 +78,7 @@ class RunResult:
         return {
             "domain": self.domain,
             "condition": self.condition,
-            "protocol": self.protocol,
+            "procedure": self.procedure,
             "seed": self.seed,
             "repetitions": len(self.curves),
             "batches": [
