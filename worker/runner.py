@@ -132,7 +132,7 @@ class BatchStore:
     def __init__(self, claim: Claim) -> None:
         self.claim = claim
         self.counts: dict[int, int] = {}
-        self.lost = False
+        self.must_stop = False
         self.last_beat = time.monotonic()
 
     def add(self, records: list[dict[str, Any]]) -> None:
@@ -143,19 +143,19 @@ class BatchStore:
             self.counts[repetition] = indexed[-1][0] + 1
         with transaction() as db:
             if not service.record_batches(db, self.claim.run_id, self.claim.attempt, indexed):
-                self.lost = True
+                self.must_stop = True
         self.last_beat = time.monotonic()
 
     def should_stop(self) -> bool:
-        if self.lost:
+        if self.must_stop:
             return True
         with transaction() as db:
             if time.monotonic() - self.last_beat > HEARTBEAT_SECONDS:
                 self.last_beat = time.monotonic()
-                self.lost = not service.owns(db, self.claim.run_id, self.claim.attempt)
+                self.must_stop = not service.renew_claim(db, self.claim.run_id, self.claim.attempt)
             else:
-                self.lost = service.cancel_requested(db, self.claim.run_id, self.claim.attempt)
-        return self.lost
+                self.must_stop = service.cancel_requested(db, self.claim.run_id, self.claim.attempt)
+        return self.must_stop
 
 
 def ending_of(outcome: Outcome, sandbox: str) -> Ending:

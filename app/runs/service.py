@@ -294,8 +294,9 @@ def ended(db: Session, done: int, evaluation_id: int | None) -> None:
         finish_evaluation_if_done(db, evaluation_id)
 
 
-def owns(db: Session, run_id: int, attempt: int) -> bool:
-    """Heartbeat: True while this attempt still owns the running run and no cancel is asked."""
+def renew_claim(db: Session, run_id: int, attempt: int) -> bool:
+    """The heartbeat: stamp the run and say True while this attempt still holds it and no cancel
+    is asked (False tells the worker to stop)."""
     done = updated(
         db,
         update(Run)
@@ -323,7 +324,7 @@ def record_batches(
 ) -> bool:
     """Store batches of this attempt, each with its index in its repetition, in one go (and beat
     the heart); False, storing nothing, if the attempt lost the run."""
-    if not owns(db, run_id, attempt):
+    if not renew_claim(db, run_id, attempt):
         return False
     stored = utcnow()
     db.add_all(

@@ -329,7 +329,7 @@ def test_a_cancelled_run_queued_again_by_the_sweep_ends_cancelled_at_its_next_cl
     assert stored(db, run.id).status == RunStatus.CANCELLED
 
 
-# record_batches, owns, cancel_requested, finish_run
+# record_batches, renew_claim, cancel_requested, finish_run
 
 
 def test_the_owner_records_batches_and_its_heartbeat(db: Session) -> None:
@@ -357,14 +357,14 @@ def test_batches_read_together_are_stored_together(db: Session) -> None:
     assert len({b.stored_at for b in rows}) == 1
 
 
-def test_the_owner_owns_the_run_until_a_cancel_is_requested(db: Session) -> None:
+def test_the_owner_renews_its_claim_until_a_cancel_is_requested(db: Session) -> None:
     run = new_test_run(db)
     owner = claimed(db, run.id)
-    assert service.owns(db, run.id, owner.attempt)
+    assert service.renew_claim(db, run.id, owner.attempt)
     assert not service.cancel_requested(db, run.id, owner.attempt)
     service.request_cancel(db, run.id)
     db.commit()
-    assert not service.owns(db, run.id, owner.attempt)
+    assert not service.renew_claim(db, run.id, owner.attempt)
     assert service.cancel_requested(db, run.id, owner.attempt)
     assert service.finish_run(db, run.id, owner.attempt, Ending(RunStatus.CANCELLED))
 
@@ -374,7 +374,7 @@ def test_an_old_attempt_can_write_nothing_after_a_takeover(db: Session) -> None:
     old = claimed(db, run.id, worker="host:1")
     go_silent(db, run.id)
     new = claimed(db, run.id, worker="host:2")
-    assert not service.owns(db, run.id, old.attempt)
+    assert not service.renew_claim(db, run.id, old.attempt)
     assert service.cancel_requested(db, run.id, old.attempt)
     assert not service.record_batches(db, run.id, old.attempt, [(0, batch_record())])
     assert not service.finish_run(db, run.id, old.attempt, Ending(RunStatus.SUCCEEDED, fake_result([1.0])))
