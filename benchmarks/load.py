@@ -23,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import uuid
 from collections import Counter
 from collections.abc import AsyncIterator, Callable, Iterator
 from contextlib import contextmanager, suppress
@@ -34,11 +33,10 @@ from typing import Any
 import httpx
 from rich.console import Console
 from rich.table import Table
-from sqlalchemy import create_engine
-from sqlalchemy.engine import URL, make_url
+from sqlalchemy.engine import make_url
 
 from app.core.config import Settings
-from app.core.db import make_engine, make_session_factory
+from app.core.db import make_engine, make_session_factory, scratch_database
 from app.participation.service import enrol
 from app.serve import DEMO_SLUG, prepare
 from app.studies.service import latest_version
@@ -100,7 +98,7 @@ def run_load_benchmark(
     with (
         exit_on_sigterm(),
         tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder,
-        scratch_database(database_url, Path(folder)) as url,
+        scratch_database(database_url, Path(folder), "sasslab_load") as url,
     ):
         port = free_port()
         env = platform_environment(Path(folder), url if database_url else None, port)
@@ -114,33 +112,6 @@ def run_load_benchmark(
     figures["load_average"] = round(os.getloadavg()[0], 2)
     log(figures_table(figures))
     return figures
-
-
-@contextmanager
-def scratch_database(server_url: str | None, folder: Path) -> Iterator[str]:
-    """An empty database: an SQLite file in ``folder``, or a new one on the given server."""
-    if server_url is None:
-        yield f"sqlite:///{folder / 'sasslab.db'}"
-        return
-    with temporary_postgres_database(make_url(server_url)) as url:
-        yield url
-
-
-@contextmanager
-def temporary_postgres_database(server: URL) -> Iterator[str]:
-    """A new, uniquely named database on the server, dropped afterwards."""
-    # Made through the maintenance database, so each run starts from nothing and an interrupted
-    # run's leftovers never meet the next one.
-    name = f"sasslab_load_{uuid.uuid4().hex[:12]}"
-    admin = create_engine(server.set(database="postgres"), isolation_level="AUTOCOMMIT")
-    try:
-        with admin.connect() as connection:
-            connection.exec_driver_sql(f'CREATE DATABASE "{name}"')
-        yield server.set(database=name).render_as_string(hide_password=False)
-    finally:
-        with admin.connect() as connection:
-            connection.exec_driver_sql(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-        admin.dispose()
 
 
 def free_port() -> int:

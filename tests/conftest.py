@@ -6,17 +6,15 @@ Databases are SQLite files by default, PostgreSQL when SASSLAB_TEST_DATABASE_URL
 from __future__ import annotations
 
 import os
-import uuid
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
-from sqlalchemy import Engine, create_engine
-from sqlalchemy.engine import URL, make_url
+from sqlalchemy import Engine
 from sqlalchemy.orm import Session
 
-from app.core.db import make_engine, make_session_factory, upgrade
+from app.core.db import make_engine, make_session_factory, scratch_database, upgrade
 from app.models import Base
 
 TEST_DATABASE_URL_ENV = "SASSLAB_TEST_DATABASE_URL"
@@ -38,32 +36,9 @@ def pytest_configure(config: pytest.Config) -> None:
     )
 
 
-@contextmanager
-def temporary_postgres_database(server: URL) -> Iterator[str]:
-    """A new, uniquely named database on the server, dropped afterwards."""
-    # Created through the maintenance database, so each session starts from nothing and
-    # parallel or interrupted sessions never see each other's tables.
-    name = f"sasslab_test_{uuid.uuid4().hex[:12]}"
-    admin = create_engine(server.set(database="postgres"), isolation_level="AUTOCOMMIT")
-    try:
-        with admin.connect() as connection:
-            connection.exec_driver_sql(f'CREATE DATABASE "{name}"')
-        yield server.set(database=name).render_as_string(hide_password=False)
-    finally:
-        with admin.connect() as connection:
-            connection.exec_driver_sql(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-        admin.dispose()
-
-
-@contextmanager
-def temporary_database(directory: Path) -> Iterator[str]:
+def temporary_database(directory: Path) -> AbstractContextManager[str]:
     """The URL of an empty database: on the configured PostgreSQL server, else an SQLite file."""
-    server = os.environ.get(TEST_DATABASE_URL_ENV)
-    if not server:
-        yield f"sqlite:///{directory / 'sasslab.db'}"
-        return
-    with temporary_postgres_database(make_url(server)) as url:
-        yield url
+    return scratch_database(os.environ.get(TEST_DATABASE_URL_ENV) or None, directory, "sasslab_test")
 
 
 @pytest.fixture

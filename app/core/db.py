@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -86,3 +89,30 @@ def alembic_config(url: str | URL | None = None) -> Config:
 def upgrade(url: str | URL | None = None, revision: str = "head") -> None:
     """Migrate the database at url (default: the settings' database) to revision."""
     command.upgrade(alembic_config(url), revision)
+
+
+@contextmanager
+def scratch_database(server_url: str | None, folder: Path, prefix: str = "sasslab_scratch") -> Iterator[str]:
+    """An empty database: an SQLite file in ``folder``, or a new one on the given server."""
+    if server_url is None:
+        yield f"sqlite:///{folder / 'sasslab.db'}"
+        return
+    with temporary_postgres_database(make_url(server_url), prefix) as url:
+        yield url
+
+
+@contextmanager
+def temporary_postgres_database(server: URL, prefix: str = "sasslab_scratch") -> Iterator[str]:
+    """A new, uniquely named database on the server, dropped afterwards."""
+    # Made through the maintenance database, so each user (a test session, a benchmark) starts
+    # from nothing, and parallel or interrupted ones never see each other's tables.
+    name = f"{prefix}_{uuid.uuid4().hex[:12]}"
+    admin = create_engine(server.set(database="postgres"), isolation_level="AUTOCOMMIT")
+    try:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'CREATE DATABASE "{name}"')
+        yield server.set(database=name).render_as_string(hide_password=False)
+    finally:
+        with admin.connect() as connection:
+            connection.exec_driver_sql(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        admin.dispose()

@@ -9,14 +9,12 @@ from collections.abc import Sequence
 
 import sqlalchemy as sa
 from alembic import op
-from sqlalchemy.dialects import postgresql
 
 revision: str = "0003"
 down_revision: str | None = "0002"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
-JSON = sa.JSON(none_as_null=True).with_variant(postgresql.JSONB(none_as_null=True), "postgresql")
 TABLES = ("runs", "evaluations")
 
 
@@ -39,21 +37,17 @@ def rename(old: str, new: str) -> None:
 
 
 def rename_json_keys(table: str, old: str, new: str) -> None:
-    """Rewrite ``request`` and ``result`` where they hold the old key (a few rows a study)."""
-    documents = sa.table(
-        table, sa.column("id", sa.Integer), sa.column("request", JSON), sa.column("result", JSON)
-    )
-    connection = op.get_bind()
-    for row in connection.execute(sa.select(documents)).all():
-        changes = {
-            name: renamed(value, old, new)
-            for name, value in (("request", row.request), ("result", row.result))
-            if isinstance(value, dict) and old in value
-        }
-        if changes:
-            connection.execute(sa.update(documents).where(documents.c.id == row.id).values(**changes))
-
-
-def renamed(document: dict, old: str, new: str) -> dict:
-    """The document with its key ``old`` called ``new``, order kept."""
-    return {new if key == old else key: value for key, value in document.items()}
+    """Rename the key inside ``request`` and ``result`` (its value is a procedure's name)."""
+    # Plain SQL rather than rows read in Python, so that offline mode can write it too.
+    postgres = op.get_context().dialect.name == "postgresql"
+    for column in ("request", "result"):
+        if postgres:
+            op.execute(
+                f"UPDATE {table} SET {column} = ({column} - '{old}')"
+                f" || jsonb_build_object('{new}', {column} -> '{old}') WHERE {column} ? '{old}'"
+            )
+        else:
+            op.execute(
+                f"UPDATE {table} SET {column} = json_set(json_remove({column}, '$.{old}'), '$.{new}',"
+                f" json_extract({column}, '$.{old}')) WHERE json_type({column}, '$.{old}') IS NOT NULL"
+            )

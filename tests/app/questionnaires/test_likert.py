@@ -2,30 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import pytest
 
 from app.core.errors import FormErrors
 from app.questionnaires import likert
 from app.questionnaires.schemas import LikertValue
-
-
-@dataclass(frozen=True)
-class Item:
-    """A Likert item as the study file gives it."""
-
-    key: str
-    text: str
-    left: str
-    right: str
-    reverse_keyed: bool = False
-
-
-ITEMS = [
-    Item("useful", "The knowledge I added was useful.", "Not at all", "Very much"),
-    Item("complexity", "How complex was it to add knowledge?", "Highly complex", "Simple", True),
-]
+from tests.fixtures.likert import ITEMS
 
 
 def test_item_values_are_one_to_ten() -> None:

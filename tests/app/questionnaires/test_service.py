@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import TypeVar
 
@@ -20,13 +19,15 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import IntegrityError, StatementError
 from sqlalchemy.orm import Session
 
-from app.core.db import make_engine, make_session_factory
+from app.core.db import make_engine, make_session_factory, temporary_postgres_database
 from app.core.errors import FormErrors
 from app.models.base import NAMING_CONVENTION, Base
 from app.models.questionnaire import LikertAnswer, TlxResponse
 from app.questionnaires import service, tlx
 from app.questionnaires.tlx import SCALE_KEYS
-from tests.conftest import TEST_DATABASE_URL_ENV, temporary_postgres_database
+from tests.conftest import TEST_DATABASE_URL_ENV
+from tests.fixtures.likert import AGAIN
+from tests.fixtures.likert import ITEMS as LIKERT_ITEMS
 
 pytestmark = pytest.mark.db
 
@@ -35,22 +36,7 @@ SESSION_ID = 41
 T = TypeVar("T")
 
 
-@dataclass(frozen=True)
-class Item:
-    """A Likert item as the study file gives it."""
-
-    key: str
-    text: str
-    left: str
-    right: str
-    reverse_keyed: bool = False
-
-
-ITEMS = [
-    Item("useful", "The knowledge I added was useful.", "Not at all", "Very much"),
-    Item("complexity", "How complex was it to add knowledge?", "Highly complex", "Simple", True),
-    Item("again", "I would use this way again.", "Never", "Always"),
-]
+ITEMS = [*LIKERT_ITEMS, AGAIN]
 
 
 @contextmanager

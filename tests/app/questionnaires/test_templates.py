@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from html.parser import HTMLParser
 from typing import Any
 
@@ -14,26 +13,17 @@ from app.core.db import PROJECT_ROOT
 from app.core.errors import FormErrors
 from app.questionnaires import likert, service, tlx
 from app.questionnaires.tlx import SCALE_KEYS, TICKS
+from tests.fixtures.likert import COMPLEXITY, Item
 
 STAND_IN_BASE = """<!DOCTYPE html><html><head><title>{% block title %}{% endblock %}</title>
 {% block head %}{% endblock %}</head><body>{% block content %}{% endblock %}{% block scripts %}{% endblock %}
 </body></html>"""
 
 
-@dataclass(frozen=True)
-class Item:
-    """A Likert item as the study file gives it."""
-
-    key: str
-    text: str
-    left: str
-    right: str
-    reverse_keyed: bool = False
-
-
 ITEMS = [
+    # The first item's text carries markup, which the page must show as text.
     Item("useful", "The knowledge I added was <b>useful</b>.", "Not at all", "Very much"),
-    Item("complexity", "How complex was it to add knowledge?", "Highly complex", "Simple", True),
+    COMPLEXITY,
 ]
 
 
