@@ -21,9 +21,9 @@ from app.models import Participant, StudySession
 from app.participation import flow, service
 from app.questionnaires import service as questionnaires
 from app.rl.domains.registry import get_domain
-from app.rl.render import tutorial_pictures
 from app.studies.schemas import StudyFile, tutorial_text
 from app.studies.service import study_of
+from app.tutorials.pictures import tutorial_pictures
 
 router = APIRouter(dependencies=[Depends(verify_csrf)])
 markdown = MarkdownIt("commonmark", {"html": False})

@@ -10,7 +10,7 @@ compiled loop's order from a generator seeded from the run's seed, so a replay i
 reproducible and is the very game ``Trainer.play(1, learning=False)`` would play with that
 generator.
 
-Frames are plain data (see ``app.rl.render``); at most ``MAX_FRAMES`` are kept, but the
+Frames are plain data (see ``app.rl.frames``); at most ``MAX_FRAMES`` are kept, but the
 game is always played to its end, so the outcome is the whole game's.
 """
 
@@ -27,7 +27,7 @@ from app.rl.agents.tables import ABSTRACT, EMPTY, RAW
 from app.rl.domains import pursuit, soccer
 from app.rl.engine import Trainer, feature_mode
 from app.rl.hooks import HookError
-from app.rl.render import PURSUIT_ID, SOCCER_ID, Frame, frame_of
+from app.rl.frames import PURSUIT_ID, SOCCER_ID, Frame, frame_of
 
 MAX_FRAMES = 600
 """Frames kept of one game (the start and 599 moves): a Pursuit game may last 5,000."""

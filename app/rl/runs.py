@@ -5,7 +5,7 @@
 ``{"type": "result", ...}`` with the whole run, or with ``error`` set when the
 participant's code failed (never a platform traceback). A request with ``replay`` set
 also gets, in a successful result, ``"replay"``: one greedy game of the trained agent
-(``app.rl.replay``; frames as ``app.rl.render`` describes them).
+(``app.rl.replay``; frames as ``app.rl.frames`` describes them).
 """
 
 from __future__ import annotations
