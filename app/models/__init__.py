@@ -2,7 +2,7 @@
 
 from app.models.base import Base, UTCDateTime
 from app.models.event import AuditEvent, PageEvent
-from app.models.participant import Consent, Demographics, Participant
+from app.models.participant import Consent, Demographics, Page, Participant
 from app.models.questionnaire import LikertAnswer, TlxResponse
 from app.models.researcher import Researcher, Role
 from app.models.run import Evaluation, EvaluationStatus, Run, RunBatch, RunKind, RunStatus
@@ -18,6 +18,7 @@ __all__ = [
     "Evaluation",
     "EvaluationStatus",
     "LikertAnswer",
+    "Page",
     "PageEvent",
     "Participant",
     "Researcher",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from datetime import UTC, datetime
 from typing import Any, ClassVar
 
@@ -43,6 +44,11 @@ class UTCDateTime(TypeDecorator[datetime]):
         if value.tzinfo is None:
             return value.replace(tzinfo=UTC)
         return value.astimezone(UTC)
+
+
+def one_of(column: str, values: Iterable[str]) -> str:
+    """A CHECK expression: column holds one of values."""
+    return f"{column} IN ({', '.join(repr(str(value)) for value in values)})"
 
 
 def json_type() -> TypeEngine[Any]:

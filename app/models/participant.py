@@ -3,16 +3,29 @@
 from __future__ import annotations
 
 from datetime import datetime
+from enum import StrEnum
 from typing import Any
 
 from sqlalchemy import CheckConstraint, ForeignKey, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from app.core.db import utcnow
-from app.models.base import Base, json_type
-from app.models.run import one_of
+from app.models.base import Base, json_type, one_of
 
-PAGES = ("consent", "demographics", "tutorial", "editor", "tlx", "likert", "wait", "done", "withdrawn")
+
+class Page(StrEnum):
+    """A page a participant can be on; the flow's table orders them and says what each does."""
+
+    CONSENT = "consent"
+    DEMOGRAPHICS = "demographics"
+    TUTORIAL = "tutorial"
+    EDITOR = "editor"
+    TLX = "tlx"
+    LIKERT = "likert"
+    WAIT = "wait"
+    DEBRIEF = "debrief"
+    DONE = "done"
+    WITHDRAWN = "withdrawn"
 
 
 class Participant(Base):
@@ -20,7 +33,7 @@ class Participant(Base):
 
     __tablename__ = "participants"
     __table_args__ = (
-        CheckConstraint(one_of("page", PAGES), name="page"),
+        CheckConstraint(one_of("page", Page), name="page"),
         # The balancing counts enrolments per group and order.
         UniqueConstraint("study_version_id", "enrolment"),
     )
@@ -38,7 +51,8 @@ class Participant(Base):
     """The conditions of sessions 1, 2, ... for this participant."""
     order_index: Mapped[int]
     """Which of the scheme's orders (permutation or Latin-square row) was assigned."""
-    page: Mapped[str] = mapped_column(String(16), default="consent")
+    page: Mapped[str] = mapped_column(String(16), default=Page.CONSENT.value)
+    """Where the participant is: a Page; only the flow moves it."""
     session_number: Mapped[int] = mapped_column(default=1)
     """The session the participant is in or waiting for."""
     enrolled_at: Mapped[datetime] = mapped_column(default=utcnow)

@@ -9,8 +9,7 @@ from sqlalchemy import CheckConstraint, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.core.db import utcnow
-from app.models.base import Base
-from app.models.run import one_of
+from app.models.base import Base, one_of
 
 
 class Role(StrEnum):

@@ -6,7 +6,6 @@ is not tracked and would not be saved.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from datetime import datetime
 from enum import StrEnum
 from typing import Any
@@ -24,7 +23,7 @@ from sqlalchemy import (
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from app.core.db import utcnow
-from app.models.base import Base, json_type
+from app.models.base import Base, json_type, one_of
 
 
 class RunKind(StrEnum):
@@ -53,11 +52,6 @@ class EvaluationStatus(StrEnum):
     SUCCEEDED = "succeeded"
     FAILED = "failed"
     CANCELLED = "cancelled"
-
-
-def one_of(column: str, values: Iterable[str]) -> str:
-    """A CHECK expression: column holds one of values."""
-    return f"{column} IN ({', '.join(repr(str(value)) for value in values)})"
 
 
 class Evaluation(Base):
@@ -158,6 +152,17 @@ class Run(Base):
         passive_deletes=True,
         order_by=lambda: (RunBatch.repetition, RunBatch.index),
     )
+
+    def participant_error(self) -> dict[str, Any] | None:
+        """What the participant sees of the run's error (never the platform's detail)."""
+        if self.error_kind is None:
+            return None
+        return {"kind": self.error_kind, "message": self.error_message, "line": self.error_line}
+
+    @property
+    def has_replay(self) -> bool:
+        """True when the run's result carries a game to watch."""
+        return bool(self.result and self.result.get("replay"))
 
 
 class RunBatch(Base):

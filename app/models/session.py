@@ -9,8 +9,7 @@ from sqlalchemy import CheckConstraint, ForeignKey, Index, String, Text, UniqueC
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from app.core.db import utcnow
-from app.models.base import Base
-from app.models.run import one_of
+from app.models.base import Base, one_of
 
 
 class SessionStatus(StrEnum):

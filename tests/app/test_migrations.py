@@ -11,12 +11,13 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import inspect, text
+from sqlalchemy import inspect, text, update
+from sqlalchemy.exc import IntegrityError
 
 from app.core.config import get_settings
 from app.core.db import alembic_config, make_engine, make_session_factory, upgrade
-from app.models import Base, Run
-from tests.app.factories import make_batch, make_run
+from app.models import Base, Participant, Run, StudySession
+from tests.app.factories import make_batch, make_run, make_session
 
 pytestmark = pytest.mark.db
 
@@ -183,4 +184,22 @@ def test_the_procedure_rename_keeps_stored_runs_and_their_requests(database_url:
     command.downgrade(alembic_config(database_url), "0002")
     with engine.connect() as connection:
         assert connection.execute(text("SELECT protocol FROM runs")).scalar_one() == "evaluate"
+    engine.dispose()
+
+
+def test_the_debrief_page_is_allowed_and_a_downgrade_sends_its_readers_to_done(database_url: str) -> None:
+    upgrade(database_url)
+    engine = make_engine(database_url)
+    with make_session_factory(engine)() as session:
+        participant = session.get_one(StudySession, make_session(session)).participant_id
+        session.execute(update(Participant).where(Participant.id == participant).values(page="debrief"))
+        session.commit()
+    command.downgrade(alembic_config(database_url), "0003")
+    with engine.connect() as connection:
+        assert connection.execute(text("SELECT page FROM participants")).scalar_one() == "done"
+        with pytest.raises(IntegrityError):
+            connection.execute(text("UPDATE participants SET page = 'debrief'"))
+    upgrade(database_url)
+    with engine.begin() as connection:
+        connection.execute(text("UPDATE participants SET page = 'debrief'"))
     engine.dispose()
