@@ -1,7 +1,8 @@
 """Study files: the TOML a researcher writes, validated into frozen models.
 
 A study file names its groups (a domain and the conditions its participants write, one per
-session), the session plan, the procedures, the questionnaires and the consent text.
+session), the session plan, the procedures, the questionnaires, the consent text and an
+optional debrief.
 ``parse_study`` reports every problem of a file at once, each with its place in the file,
 in words meant for the researcher who wrote it.
 
@@ -46,6 +47,9 @@ ITEM_KEY = re.compile(r"[a-z0-9]+([_-][a-z0-9]+)*")
 SLUG_RULE = "lowercase letters, digits and single dashes between them, like 'exp1-soccer'"
 ITEM_KEY_RULE = "lowercase letters and digits, with single '-' or '_' between them, like 'more_time'"
 STUDY_ERROR = "study"
+ADDED_LATER: dict[tuple[str, ...], object] = {("tlx", "enabled"): True, ("debrief",): None}
+"""Fields added after studies were first stored, by place, with their defaults: a study's data leaves
+them out at their default, so that an unchanged file keeps its fingerprint, and so its version."""
 
 Loc = tuple[str | int, ...]
 Problem = tuple[Loc, str]
@@ -345,6 +349,8 @@ class Procedures(StudyModel):
 class Tlx(StudyModel):
     """NASA-TLX after every session: raw, or weighted by the 15 pairwise comparisons as well."""
 
+    enabled: bool = True
+    """False: no TLX page (Experiment 3's experts were interviewed instead)."""
     weights: bool = False
 
 
@@ -386,6 +392,18 @@ class Likert(StudyModel):
             yield ("items", index, "key"), message
 
 
+class Debrief(StudyModel):
+    """A text shown once after the last session, before the thank-you page."""
+
+    text: str
+    """Markdown."""
+
+    @classmethod
+    def problems(cls, raw: Mapping[str, Any]) -> Iterator[Problem]:
+        """The text must say something."""
+        yield from _not_blank(raw, "text")
+
+
 class StudyFile(StudyModel):
     """A whole study, as validated from its file."""
 
@@ -399,6 +417,8 @@ class StudyFile(StudyModel):
     procedures: Procedures = Field(default_factory=Procedures)
     tlx: Tlx = Field(default_factory=Tlx)
     likert: Likert
+    debrief: Debrief | None = None
+    """None: the last session ends on the thank-you page."""
 
     def session_count(self) -> int:
         """Sessions per participant: one per condition of a group (all groups have as many)."""
@@ -421,8 +441,16 @@ class StudyFile(StudyModel):
         return [agent for agent in self.procedures.evaluation_agents if agent_available(agent, conditions)]
 
     def as_dict(self) -> dict[str, Any]:
-        """The study as plain JSON data."""
-        return self.model_dump(mode="json")
+        """The study as plain JSON data (fields added later left out at their defaults: see ADDED_LATER)."""
+        data = self.model_dump(mode="json")
+        for place, default in ADDED_LATER.items():
+            *tables, name = place
+            table = data
+            for key in tables:
+                table = table[key]
+            if table[name] == default:
+                del table[name]
+        return data
 
     @classmethod
     def prepared(cls, data: object) -> object:
@@ -756,8 +784,13 @@ def tutorial_text(domain_id: str, condition: str, tile_coding: bool = False) -> 
     domain = get_domain(domain_id)
     if condition not in CONDITIONS:
         raise ValueError(f"unknown condition {condition!r}; known: {_quoted(CONDITIONS)}")
-    name = f"{condition}_tiles" if tile_coding and condition == "QA" else condition
+    name = asset_name(condition, tile_coding)
     path = TUTORIALS_DIR / domain.name / f"{name}.md"
     if not path.is_file():
         raise FileNotFoundError(f"no tutorial for {name} in {domain.id}: expected the file {path}")
     return path.read_text(encoding="utf-8")
+
+
+def asset_name(condition: str, tile_coding: bool) -> str:
+    """The name of a condition's template and tutorial files: QA_tiles for QA written as tiles(state)."""
+    return f"{condition}_tiles" if tile_coding and condition == "QA" else condition

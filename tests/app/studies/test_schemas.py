@@ -28,6 +28,7 @@ from app.studies.schemas import (
     parse_study,
     tutorial_text,
 )
+from app.studies.service import definition_sha256
 
 TEMPLATES_DIR = STUDIES_DIR.parent / "templates"
 STUDY_FILES = sorted(STUDIES_DIR.glob("*.toml"))
@@ -179,14 +180,16 @@ def test_experiment_3_has_no_time_limit_and_evaluates_all_five_agents() -> None:
     assert study.procedures.evaluation == "evaluate-exp3"
     assert study.procedures.evaluation_agents == ["Q", "QA", "QR", "QS", "QRS"]
     assert study.likert.items == []
+    assert study.tlx.enabled is False, "the paper's experts answered no TLX"
 
 
-def test_the_demo_is_short_and_shows_the_weighted_tlx() -> None:
+def test_the_demo_is_short_and_shows_the_weighted_tlx_and_a_debrief() -> None:
     study = load_study_file(STUDIES_DIR / "demo.toml")
     assert study.sessions.time_limit_minutes == 10
     assert study.sessions.spacing_days == 0
-    assert study.tlx.weights is True
+    assert study.tlx.enabled is True and study.tlx.weights is True
     assert len(study.likert.items) == 2
+    assert study.debrief is not None and study.debrief.text.lstrip().startswith("# ")
 
 
 @pytest.mark.parametrize("path", STUDY_FILES, ids=lambda path: path.stem)
@@ -275,8 +278,38 @@ def test_defaults_fill_what_the_file_leaves_out() -> None:
     assert study.demographics == ["age", "gender", "degree", "major", "rl_experience"]
     assert (study.procedures.test, study.procedures.evaluation) == ("test", "evaluate")
     assert study.procedures.evaluation_agents == ["Q", "QA", "QS"]
-    assert study.tlx.weights is False
+    assert study.tlx.enabled is True and study.tlx.weights is False
+    assert study.debrief is None
     assert study.groups[0].options == {} and study.groups[0].weight == 1
+
+
+def test_the_tlx_can_be_switched_off() -> None:
+    assert parsed(study_with(tlx={"enabled": False})).tlx.enabled is False
+    assert problems(study_with(tlx={"enabled": "no"})) == [
+        "tlx.enabled: must be true or false, not the text 'no'"
+    ]
+
+
+def test_a_debrief_is_a_text_and_nothing_else() -> None:
+    study = parsed(study_with(debrief={"text": "# Thank you\n\nThe study was about..."}))
+    assert study.debrief is not None and study.debrief.text.startswith("# Thank you")
+    assert problems(study_with(debrief={"text": " "})) == ["debrief.text: must not be empty"]
+    assert problems(study_with(debrief={"txt": "Thanks"})) == [
+        "debrief.text: required, but missing",
+        "debrief.txt: unknown field; did you mean 'text'?; allowed here: 'text'",
+    ]
+    assert problems(study_with(debrief="Thanks")) == ["debrief: must be a table, not the text 'Thanks'"]
+
+
+def test_fields_added_later_keep_an_unchanged_files_fingerprint() -> None:
+    plain = parsed(base_study())
+    spelled_out = parsed(study_with(tlx={"enabled": True}))
+    assert "debrief" not in plain.as_dict() and "enabled" not in plain.as_dict()["tlx"]
+    assert definition_sha256(spelled_out) == definition_sha256(plain)
+    switched_off = parsed(study_with(tlx={"enabled": False}, debrief={"text": "Thanks."}))
+    assert switched_off.as_dict()["tlx"]["enabled"] is False
+    assert switched_off.as_dict()["debrief"] == {"text": "Thanks."}
+    assert StudyFile.model_validate(switched_off.as_dict()) == switched_off
 
 
 def test_default_evaluation_agents_are_q_and_every_groups_conditions() -> None:
@@ -355,7 +388,7 @@ def test_unknown_fields_list_the_allowed_ones_and_suggest_a_near_one() -> None:
         "sessions.spacing_day: unknown field; did you mean 'spacing_days'?; "
         "allowed here: 'time_limit_minutes', 'spacing_days', 'order'",
         "colour: unknown field; allowed here: 'slug', 'title', 'description', 'consent', "
-        "'demographics', 'sessions', 'groups', 'procedures', 'tlx', 'likert'",
+        "'demographics', 'sessions', 'groups', 'procedures', 'tlx', 'likert', 'debrief'",
     ]
 
 
