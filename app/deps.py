@@ -1,15 +1,19 @@
-"""Request dependencies: the database session (committed at the edge) and who is asking."""
+"""Request dependencies: the database session (committed at the edge), who is asking, and the
+signed-in participant's study, group and current session, which every feature's pages look up."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, HTTPException, Request
 from sqlalchemy.orm import Session
 
 from app.core.config import Settings
-from app.models import Participant, Researcher
+from app.models import Participant, Researcher, StudySession, StudyVersion
+from app.participation.service import session_of
+from app.studies.schemas import Group, StudyFile
+from app.studies.service import study_of
 
 
 class NotSignedIn(Exception):
@@ -77,3 +81,30 @@ async def posted_form(request: Request) -> dict[str, str]:
 PostedForm = Annotated[dict[str, str], Depends(posted_form)]
 CurrentParticipant = Annotated[Participant, Depends(current_participant)]
 CurrentResearcher = Annotated[Researcher, Depends(current_researcher)]
+
+
+def current_study(participant: CurrentParticipant, db: DbDep) -> StudyFile:
+    """The study file the participant is enrolled under (its version, validated)."""
+    return study_of(db.get_one(StudyVersion, participant.study_version_id))
+
+
+CurrentStudy = Annotated[StudyFile, Depends(current_study)]
+
+
+def current_group(participant: CurrentParticipant, study: CurrentStudy) -> Group:
+    """The participant's group in their study."""
+    return study.group(participant.group_key)
+
+
+CurrentGroup = Annotated[Group, Depends(current_group)]
+
+
+def current_session(participant: CurrentParticipant, db: DbDep) -> StudySession:
+    """The session the participant is in or waiting for."""
+    session = session_of(db, participant)
+    if session is None:
+        raise HTTPException(404, "This session does not exist.")
+    return session
+
+
+CurrentSession = Annotated[StudySession, Depends(current_session)]

@@ -22,9 +22,10 @@ from app.core.security import secret_key
 from app.core.templating import render
 from app.deps import NotSignedIn
 from app.editor.router import router as editor_router
-from app.editor.service import submit_due_sessions
 from app.participation.router import router as participation_router
+from app.participation.service import submit_due_sessions
 from app.researchers.router import router as researchers_router
+from app.runs.router import router as runs_router
 
 log = logging.getLogger(__name__)
 STATIC_DIR = PROJECT_ROOT / "app" / "static"
@@ -52,7 +53,7 @@ def create_app(
         https_only=settings.secure_cookies,
     )
     mount_static(app)
-    for router in (participation_router, editor_router, researchers_router):
+    for router in (participation_router, editor_router, runs_router, researchers_router):
         app.include_router(router)
     add_error_handlers(app)
     return app

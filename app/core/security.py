@@ -13,6 +13,7 @@ from pathlib import Path
 from fastapi import HTTPException, Request
 
 from app.core.config import Settings
+from app.core.hashing import text_sha256
 
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"
 """No 0/O or 1/I: codes are read aloud and typed on lab machines."""
@@ -49,7 +50,7 @@ def new_token() -> str:
 
 def token_sha256(token: str) -> str:
     """What is stored of a token: the link works, a copy of the database does not open it."""
-    return hashlib.sha256(token.encode()).hexdigest()
+    return text_sha256(token)
 
 
 def new_code() -> str:

@@ -1,38 +1,31 @@
-"""The editor page's API: autosave, static check, test runs with their live curve, replay, submit."""
+"""The editor page's API: autosave, static check, starting a test run, the clock, submit.
+
+The runs themselves (cancel, replay, the live curve) are app/runs' API.
+"""
 
 from __future__ import annotations
 
-import asyncio
 import json
-from collections.abc import AsyncIterator
 from typing import Annotated, Any, TypeVar
 
 from fastapi import APIRouter, Depends, HTTPException, Request
-from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ValidationError
-from sqlalchemy import select
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.orm import Session
 
 from app.core.config import Settings
 from app.core.db import utcnow
 from app.core.errors import Conflict
+from app.core.hashing import text_sha256
 from app.core.security import limiter, verify_csrf
-from app.deps import CurrentParticipant, DbDep, SettingsDep
+from app.core.timestamps import iso_utc
+from app.deps import CurrentGroup, CurrentParticipant, CurrentSession, CurrentStudy, DbDep, SettingsDep
 from app.editor import service
 from app.editor.schemas import CodeIn, SourceIn
-from app.models import Participant, Run, RunBatch, RunStatus, SnapshotReason, StudySession
-from app.participation import service as participation
-from app.runs.service import FINISHED, request_cancel
-from app.studies.service import study_of
+from app.models import Page, Participant, SessionStatus, SnapshotReason, StudySession
+from app.participation.service import submit_if_due, submit_session
+from app.studies.schemas import StudyFile
 
 router = APIRouter(prefix="/api", dependencies=[Depends(verify_csrf)])
-POLL_SECONDS = 0.25
-"""How often a live curve looks for new points (the worker stores each as it arrives)."""
-QUEUED_POLL_SECONDS = 1.0
-"""How often it looks while the run waits for a worker: no points come before it starts, and in
-a full room most of the open curves are waiting."""
-KEEPALIVE_SECONDS = 15.0
-BATCHES_PER_POLL = 500
 M = TypeVar("M", bound=BaseModel)
 
 
@@ -75,12 +68,14 @@ CodeBody = Annotated[CodeIn, Depends(code_body)]
 SourceBody = Annotated[SourceIn, Depends(source_body)]
 
 
-def editing_session(db: Session, participant: Participant) -> StudySession:
-    """The participant's session, which must be the one in the editor."""
-    session = participation.session_of(db, participant)
-    if session is None or participant.page != "editor":
+def editing_session(
+    db: Session, participant: Participant, study: StudyFile, session: StudySession
+) -> StudySession:
+    """The participant's session, which must be the one in the editor (submitted if its deadline
+    passed, so that code arriving too late is refused)."""
+    if participant.page != Page.EDITOR:
         raise Conflict("This session is no longer in the editor.", f"/s/{participant.page}")
-    service.submit_if_due(db, session, participant)
+    submit_if_due(db, participant, study, session)
     return session
 
 
@@ -95,48 +90,60 @@ def size_checked(source: str, settings: Settings) -> str:
 
 @router.post("/editor/save")
 def save(
-    request: Request, participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep
+    request: Request,
+    participant: CurrentParticipant,
+    study: CurrentStudy,
+    current: CurrentSession,
+    body: CodeBody,
+    db: DbDep,
+    settings: SettingsDep,
 ) -> dict[str, Any]:
     """Autosave: store the code if it changed (an older save arriving late is ignored)."""
     wait = limiter(request, "save", settings.saves_per_minute).hit(f"participant:{participant.id}")
     if wait is not None:
         raise HTTPException(429, f"Saving too often; the next save is in {wait:.0f} s.")
-    session = editing_session(db, participant)
+    session = editing_session(db, participant, study, current)
     snapshot = service.save_code(
         db, session, size_checked(body.source, settings), body.seq, SnapshotReason.AUTOSAVE, settings
     )
     saved = snapshot.saved_at if snapshot else utcnow()
     return {
         "seq": session.last_seq,
-        "saved_at": saved.isoformat().replace("+00:00", "Z"),
-        "sha256": service.sha256(body.source),
+        "saved_at": iso_utc(saved),
+        "sha256": text_sha256(body.source),
     }
 
 
 @router.post("/editor/check")
 def check(
-    participant: CurrentParticipant, body: SourceBody, db: DbDep, settings: SettingsDep
+    participant: CurrentParticipant,
+    study: CurrentStudy,
+    group: CurrentGroup,
+    current: CurrentSession,
+    body: SourceBody,
+    db: DbDep,
+    settings: SettingsDep,
 ) -> dict[str, Any]:
     """The static check only: syntax, the function, its parameters."""
-    session = editing_session(db, participant)
-    group = study_of(participation.version_of(db, participant)).group(participant.group_key)
+    session = editing_session(db, participant, study, current)
     error = service.static_check(size_checked(body.source, settings), session.condition, group.tile_coding)
     return {"ok": error is None, "error": error.as_dict() if error else None}
 
 
 @router.post("/editor/run")
-def run(participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep) -> dict[str, Any]:
+def run(
+    participant: CurrentParticipant,
+    study: CurrentStudy,
+    group: CurrentGroup,
+    current: CurrentSession,
+    body: CodeBody,
+    db: DbDep,
+    settings: SettingsDep,
+) -> dict[str, Any]:
     """Save, check, then queue a sandboxed test run; a static error comes back without a run."""
-    session = editing_session(db, participant)
-    study = study_of(participation.version_of(db, participant))
+    session = editing_session(db, participant, study, current)
     outcome = service.start_run(
-        db,
-        session,
-        study,
-        study.group(participant.group_key),
-        size_checked(body.source, settings),
-        body.seq,
-        settings,
+        db, session, study, group, size_checked(body.source, settings), body.seq, settings
     )
     if isinstance(outcome, service.StaticError):
         return {"run_id": None, "error": outcome.as_dict()}
@@ -144,17 +151,16 @@ def run(participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: Se
 
 
 @router.get("/editor/state")
-def state(participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
+def state(
+    participant: CurrentParticipant, study: CurrentStudy, session: CurrentSession, db: DbDep
+) -> dict[str, Any]:
     """The clock as the server sees it, to keep the page's countdown honest."""
-    session = participation.session_of(db, participant)
-    if session is None:
-        raise HTTPException(404, "No session.")
-    if participant.page == "editor":
-        service.submit_if_due(db, session, participant)
-    moved = participant.page != "editor"
+    if participant.page == Page.EDITOR:
+        submit_if_due(db, participant, study, session)
+    moved = participant.page != Page.EDITOR
     return {
-        "deadline": iso(session.deadline_at),
-        "server_now": iso(utcnow()),
+        "deadline": iso_utc(session.deadline_at),
+        "server_now": iso_utc(utcnow()),
         "paused": session.paused_at is not None,
         "status": session.status,
         "remaining_seconds": service.remaining_seconds(session),
@@ -164,132 +170,18 @@ def state(participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
 
 @router.post("/editor/submit")
 def submit(
-    participant: CurrentParticipant, body: CodeBody, db: DbDep, settings: SettingsDep
+    participant: CurrentParticipant,
+    study: CurrentStudy,
+    current: CurrentSession,
+    body: CodeBody,
+    db: DbDep,
+    settings: SettingsDep,
 ) -> dict[str, Any]:
-    """Save the final code and submit it; then the questionnaires."""
-    session = editing_session(db, participant)
-    if session.status == "editing":
+    """Save the final code and submit it; then wherever the flow goes next."""
+    session = editing_session(db, participant, study, current)
+    if session.status == SessionStatus.EDITING:
         service.save_code(
             db, session, size_checked(body.source, settings), body.seq, SnapshotReason.SUBMIT, settings
         )
-        service.submit(db, session, participant, automatic=False)
+        submit_session(db, participant, study, session, automatic=False)
     return {"redirect": f"/s/{participant.page}"}
-
-
-def owned_run(db: Session, participant: Participant, run_id: int) -> Run:
-    """The run, if it belongs to one of this participant's sessions; 404 otherwise (others' runs
-    are indistinguishable from missing ones)."""
-    run = db.scalar(
-        select(Run)
-        .join(StudySession, Run.session_id == StudySession.id)
-        .where(Run.id == run_id, StudySession.participant_id == participant.id)
-    )
-    if run is None:
-        raise HTTPException(404, "No such run.")
-    return run
-
-
-@router.post("/runs/{run_id}/cancel")
-def cancel(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str, str]:
-    """Ask the worker to stop the run."""
-    run = owned_run(db, participant, run_id)
-    if run.status in FINISHED:
-        return {"status": run.status}
-    request_cancel(db, run.id)
-    return {"status": "cancelling"}
-
-
-@router.get("/runs/{run_id}/replay")
-def replay(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
-    """The test game the run's trained agent played, frame by frame."""
-    run = owned_run(db, participant, run_id)
-    game = (run.result or {}).get("replay")
-    if not game:
-        raise HTTPException(404, "This run has no game to watch (only a finished run has one).")
-    return dict(game)
-
-
-@router.get("/runs/{run_id}/events")
-def events(run_id: int, request: Request, participant: CurrentParticipant, db: DbDep) -> StreamingResponse:
-    """The run's points as server-sent events, then its end; resumes after Last-Event-ID."""
-    owned_run(db, participant, run_id)
-    after = last_event_id(request)
-    stream = run_events(request, request.app.state.sessions, run_id, after)
-    return StreamingResponse(
-        stream,
-        media_type="text/event-stream",
-        headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
-    )
-
-
-def last_event_id(request: Request) -> int:
-    """The id of the last point the browser has (0 for none)."""
-    value = request.headers.get("last-event-id", "0")
-    return int(value) if value.isdigit() else 0
-
-
-async def run_events(
-    request: Request, sessions: sessionmaker[Session], run_id: int, after: int
-) -> AsyncIterator[str]:
-    """Poll the stored points and the run's status; send what is new."""
-    status = None
-    idle = 0.0
-    while not await request.is_disconnected():
-        batches, run = await asyncio.to_thread(read_progress, sessions, run_id, after)
-        for batch in batches:
-            after = batch["id"]
-            yield sse("batch", batch, after)
-        if run["status"] != status:
-            status = run["status"]
-            yield sse("status", {"status": status})
-        if status in FINISHED and len(batches) < BATCHES_PER_POLL:
-            yield sse("end", run)
-            return
-        pause = QUEUED_POLL_SECONDS if status == RunStatus.QUEUED else POLL_SECONDS
-        idle = 0.0 if batches else idle + pause
-        if idle >= KEEPALIVE_SECONDS:
-            idle = 0.0
-            yield ": keep-alive\n\n"
-        await asyncio.sleep(pause)
-
-
-def read_progress(
-    sessions: sessionmaker[Session], run_id: int, after: int
-) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Points stored after ``after``, and the run's status (with its outcome once finished).
-
-    The status is read first: a run seen finished had stored all its points before, so the
-    points read next include the last one.
-    """
-    with sessions() as db:
-        # Every open live curve polls four times a second: only the status column and the
-        # points' own columns, not the run's code, request and result, which only the end needs.
-        status = db.execute(select(Run.status).where(Run.id == run_id)).scalar_one()
-        rows = db.execute(
-            select(RunBatch.id, RunBatch.repetition, RunBatch.index, RunBatch.games, RunBatch.score)
-            .where(RunBatch.run_id == run_id, RunBatch.id > after)
-            .order_by(RunBatch.id)
-            .limit(BATCHES_PER_POLL)
-        ).all()
-        batches = [row._asdict() for row in rows]
-        if status not in FINISHED:
-            return batches, {"status": status}
-        run = db.get_one(Run, run_id)
-        return batches, {
-            "status": run.status,
-            "average": run.average,
-            "asymptotic": run.asymptotic,
-            "error": service.run_error(run),
-            "replay": service.has_replay(run),
-        }
-
-
-def sse(event: str, data: dict[str, Any], event_id: int | None = None) -> str:
-    """One server-sent event."""
-    head = f"id: {event_id}\n" if event_id is not None else ""
-    return f"{head}event: {event}\ndata: {json.dumps(data)}\n\n"
-
-
-def iso(moment: Any) -> str | None:
-    """An instant for the page's script, in UTC."""
-    return None if moment is None else moment.isoformat().replace("+00:00", "Z")

@@ -7,7 +7,6 @@ participant's click, the scheduler and a second web process can race without a d
 
 from __future__ import annotations
 
-import hashlib
 import json
 import random
 from dataclasses import dataclass
@@ -22,9 +21,11 @@ from sqlalchemy.orm import Session
 from app.core.config import Settings
 from app.core.db import PROJECT_ROOT, utcnow
 from app.core.errors import Conflict, TooMany
+from app.core.hashing import text_sha256
 from app.models import (
     AuditEvent,
     CodeSnapshot,
+    Page,
     PageEvent,
     Participant,
     Run,
@@ -40,7 +41,7 @@ from app.rl.hooks import HookError, check_source
 from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
 from app.runs.service import ACTIVE, cancel_session_runs, create_test_run, updated
-from app.studies.schemas import Group, StudyFile
+from app.studies.schemas import Group, StudyFile, asset_name
 
 TEMPLATES_DIR = PROJECT_ROOT / "study_assets" / "templates"
 BASELINES_DIR = PROJECT_ROOT / "study_assets" / "baselines"
@@ -68,20 +69,14 @@ class StaticError:
         return {"kind": self.kind, "message": self.message, "line": self.line}
 
 
-def template_path(domain_id: str, condition: str, tile_coding: bool = False) -> Path:
-    """The file a participant starts from."""
-    name = "QA_tiles" if tile_coding and condition == "QA" else condition
-    return TEMPLATES_DIR / get_domain(domain_id).name / f"{name}.py"
+def template_path(domain_id: str, condition: str, tile_coding: bool) -> Path:
+    """The file a participant starts from (tile coding has its own QA template)."""
+    return TEMPLATES_DIR / get_domain(domain_id).name / f"{asset_name(condition, tile_coding)}.py"
 
 
-def template_source(domain_id: str, condition: str, tile_coding: bool = False) -> str:
+def template_source(domain_id: str, condition: str, tile_coding: bool) -> str:
     """The starting file's text."""
     return template_path(domain_id, condition, tile_coding).read_text(encoding="utf-8")
-
-
-def sha256(text: str) -> str:
-    """The hex SHA-256 of a text."""
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def start_editing(session: StudySession, now: datetime | None = None) -> None:
@@ -148,7 +143,7 @@ def save_code(
     now = now or utcnow()
     check_size(source, settings)
     if not accepts_code(session, now):
-        raise Conflict("This session has been submitted; your last saved code was kept.", "/s/tlx")
+        raise Conflict("This session has been submitted; your last saved code was kept.", "/s/")
     if reason == SnapshotReason.AUTOSAVE and seq <= session.last_seq:
         return None
     session.last_seq = max(session.last_seq, seq)
@@ -160,7 +155,7 @@ def save_code(
         seq=seq,
         reason=reason.value,
         source=source,
-        sha256=sha256(source),
+        sha256=text_sha256(source),
         saved_at=now,
     )
     db.add(snapshot)
@@ -171,8 +166,11 @@ def save_code(
 def current_source(db: Session, session: StudySession, group: Group) -> str:
     """The code to show: the last saved, or the template."""
     snapshot = last_snapshot(db, session.id)
-    if snapshot is not None:
-        return snapshot.source
+    return snapshot.source if snapshot is not None else starting_source(session, group)
+
+
+def starting_source(session: StudySession, group: Group) -> str:
+    """The template the session's participant starts from (the group's tile coding has its own QA)."""
     return template_source(session.domain, session.condition, group.tile_coding)
 
 
@@ -240,9 +238,15 @@ def start_run(
 
 
 def submit(
-    db: Session, session: StudySession, participant: Participant, automatic: bool, now: datetime | None = None
+    db: Session,
+    session: StudySession,
+    participant: Participant,
+    group: Group,
+    automatic: bool,
+    now: datetime | None = None,
 ) -> Submission | None:
-    """Submit the session's last saved code; None if it was already submitted."""
+    """Submit the session's last saved code (its template if none was saved); None if it was already
+    submitted. The participant stays on the editor page: the flow moves them on."""
     now = now or utcnow()
     changed = updated(
         db,
@@ -254,12 +258,12 @@ def submit(
         return None
     db.refresh(session)
     snapshot = last_snapshot(db, session.id)
-    source = snapshot.source if snapshot is not None else template_source(session.domain, session.condition)
+    source = snapshot.source if snapshot is not None else starting_source(session, group)
     submission = Submission(
         session_id=session.id,
         snapshot_id=snapshot.id if snapshot else None,
         source=source,
-        sha256=sha256(source),
+        sha256=text_sha256(source),
         automatic=automatic,
         submitted_at=now,
     )
@@ -270,13 +274,11 @@ def submit(
         .where(
             PageEvent.participant_id == participant.id,
             PageEvent.session_id == session.id,
-            PageEvent.page == "editor",
+            PageEvent.page == Page.EDITOR,
             PageEvent.submitted_at.is_(None),
         )
         .values(submitted_at=now)
     )
-    if participant.page == "editor":
-        participant.page = "tlx"
     if automatic:
         db.add(
             AuditEvent(
@@ -292,33 +294,24 @@ def submit(
     return submission
 
 
-def submit_due_sessions(db: Session, now: datetime | None = None) -> list[int]:
-    """Submit every running session past its deadline and grace; their ids."""
+def overdue_sessions(db: Session, now: datetime | None = None) -> list[StudySession]:
+    """Every running session past its deadline and grace."""
     now = now or utcnow()
     cutoff = now - timedelta(seconds=DEADLINE_GRACE_SECONDS)
-    due = db.scalars(
-        select(StudySession).where(
-            StudySession.status == SessionStatus.EDITING,
-            StudySession.deadline_at <= cutoff,
-            StudySession.paused_at.is_(None),
-        )
-    ).all()
-    done = []
-    for session in due:
-        participant = db.get_one(Participant, session.participant_id)
-        if submit(db, session, participant, automatic=True, now=now) is not None:
-            done.append(session.id)
-    return done
+    return list(
+        db.scalars(
+            select(StudySession).where(
+                StudySession.status == SessionStatus.EDITING,
+                StudySession.deadline_at <= cutoff,
+                StudySession.paused_at.is_(None),
+            )
+        ).all()
+    )
 
 
-def submit_if_due(
-    db: Session, session: StudySession, participant: Participant, now: datetime | None = None
-) -> bool:
-    """Submit this session now if its deadline and grace have passed (a request found it late)."""
-    now = now or utcnow()
-    if session.status != SessionStatus.EDITING or accepts_code(session, now):
-        return False
-    return submit(db, session, participant, automatic=True, now=now) is not None
+def is_overdue(session: StudySession, now: datetime | None = None) -> bool:
+    """True when the session is still editing past its deadline and grace (a request found it late)."""
+    return session.status == SessionStatus.EDITING and not accepts_code(session, now or utcnow())
 
 
 def pause(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
@@ -413,29 +406,17 @@ def run_curve(db: Session, run_id: int) -> dict[str, list[float]]:
     return {"games": [row[0] for row in rows], "score": [row[1] for row in rows]}
 
 
-def run_error(run: Run) -> dict[str, Any] | None:
-    """What the participant sees of a run's error (never the platform's detail)."""
-    if run.error_kind is None:
-        return None
-    return {"kind": run.error_kind, "message": run.error_message, "line": run.error_line}
-
-
 def run_summary(db: Session, run: Run) -> dict[str, Any]:
     """A run as the editor page shows it."""
     return {
         "id": run.id,
         "status": run.status,
         **run_curve(db, run.id),
-        "error": run_error(run),
+        "error": run.participant_error(),
         "average": run.average,
         "asymptotic": run.asymptotic,
-        "replay": has_replay(run),
+        "replay": run.has_replay,
     }
-
-
-def has_replay(run: Run) -> bool:
-    """True when the run's result carries a game to watch."""
-    return bool(run.result and run.result.get("replay"))
 
 
 def active_run_id(db: Session, session_id: int) -> int | None:

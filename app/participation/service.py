@@ -1,16 +1,16 @@
 """Enrolment (balanced groups and condition orders), where a participant is, and moving them on.
 
-The participant row stores the page they are on; timed moves (a session opening, a
-deadline passing) are applied whenever their page is looked up, so a refresh, a crash or
-another machine always lands on the same page.
+The participant row stores the page they are on, and ``advance`` alone moves it along the
+flow's table (flow.py). Timed moves (a session opening, a deadline passing) are applied
+whenever their page is looked up, so a refresh, a crash or another machine always lands on
+the same page; the deadline scheduler applies them for the browsers that are gone.
 """
 
 from __future__ import annotations
 
-import hashlib
 import random
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import TypeVar
@@ -19,36 +19,13 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
-from app.core.errors import FormErrors
 from app.core.security import new_code, new_token, normalise_code, token_sha256
-from app.models import (
-    AuditEvent,
-    Consent,
-    Demographics,
-    PageEvent,
-    Participant,
-    SessionStatus,
-    StudySession,
-    StudyVersion,
-)
+from app.editor import service as editor
+from app.models import AuditEvent, Page, PageEvent, Participant, SessionStatus, StudySession, StudyVersion
 from app.participation import flow
 from app.studies.schemas import Group, StudyFile
 from app.studies.service import freeze, study_of
 
-DEGREES = (
-    "high school",
-    "bachelor's student",
-    "bachelor's degree",
-    "master's student",
-    "master's degree",
-    "doctoral student",
-    "doctorate",
-    "other",
-)
-GENDERS = ("female", "male", "non-binary", "another", "prefer not to say")
-RL_EXPERIENCE = ("none", "heard of it", "took a course", "used it in a project", "research in RL")
-CHOICES = {"gender": GENDERS, "degree": DEGREES, "rl_experience": RL_EXPERIENCE}
-AGE_RANGE = range(16, 121)
 T = TypeVar("T")
 
 
@@ -83,7 +60,7 @@ def enrol_one(db: Session, version: StudyVersion, study: StudyFile) -> Enrolment
         group_key=group.key,
         condition_order=list(order),
         order_index=order_index,
-        page="consent",
+        page=flow.first_page(study).value,
         session_number=1,
     )
     db.add(participant)
@@ -167,34 +144,87 @@ def version_of(db: Session, participant: Participant) -> StudyVersion:
     return db.get_one(StudyVersion, participant.study_version_id)
 
 
-def resolve_page(db: Session, participant: Participant, now: datetime | None = None) -> str:
-    """Where the participant is now, after any move that time has made."""
+def resolve_page(
+    db: Session, participant: Participant, study: StudyFile, now: datetime | None = None
+) -> Page:
+    """Where the participant is now, after the moves time has made: a session opened, a deadline passed."""
     now = now or utcnow()
     participant.last_seen_at = now
-    if participant.page == flow.WAIT:
-        session = session_of(db, participant)
-        if session is not None and session.opens_at is not None and session.opens_at <= now:
-            session.status = SessionStatus.OPEN.value
-            participant.page = "tutorial"
-    return participant.page
+    session = session_of(db, participant)
+    if session is None:
+        return Page(participant.page)
+    if participant.page == Page.WAIT and session.opens_at is not None and session.opens_at <= now:
+        session.status = SessionStatus.OPEN.value
+        advance(db, participant, study, now)
+    elif participant.page == Page.EDITOR:
+        submit_if_due(db, participant, study, session, now)
+    return Page(participant.page)
 
 
-def enter_page(db: Session, participant: Participant, page: str, session_id: int | None) -> PageEvent:
+def submit_if_due(
+    db: Session,
+    participant: Participant,
+    study: StudyFile,
+    session: StudySession,
+    now: datetime | None = None,
+) -> bool:
+    """Submit the session if its deadline and grace have passed (a request found it late)."""
+    now = now or utcnow()
+    return editor.is_overdue(session, now) and submit_session(
+        db, participant, study, session, automatic=True, now=now
+    )
+
+
+def submit_session(
+    db: Session,
+    participant: Participant,
+    study: StudyFile,
+    session: StudySession,
+    automatic: bool,
+    now: datetime | None = None,
+) -> bool:
+    """Submit the session's last saved code and move the participant on from the editor; False if it
+    was submitted already (by the participant's click, the scheduler or another request)."""
+    now = now or utcnow()
+    group = study.group(participant.group_key)
+    if editor.submit(db, session, participant, group, automatic, now) is None:
+        return False
+    if participant.page == Page.EDITOR:
+        advance(db, participant, study, now)
+    return True
+
+
+def submit_due_sessions(db: Session, now: datetime | None = None) -> list[int]:
+    """Submit every running session past its deadline and grace, moving its participant on; their ids."""
+    now = now or utcnow()
+    done = []
+    for session in editor.overdue_sessions(db, now):
+        participant = db.get_one(Participant, session.participant_id)
+        study = study_of(version_of(db, participant))
+        if submit_session(db, participant, study, session, automatic=True, now=now):
+            done.append(session.id)
+    return done
+
+
+def enter_page(db: Session, participant: Participant, page: Page, session: StudySession) -> PageEvent:
     """Record the page's entry, once per visit (a reload of an open visit records nothing)."""
-    event = open_visit(db, participant.id, page, session_id)
+    event = open_visit(db, participant, page, session)
     if event is None:
-        event = PageEvent(participant_id=participant.id, session_id=session_id, page=page)
+        event = PageEvent(
+            participant_id=participant.id, session_id=visit_session_id(page, session), page=page.value
+        )
         db.add(event)
         db.flush()
     return event
 
 
-def open_visit(db: Session, participant_id: int, page: str, session_id: int | None) -> PageEvent | None:
+def open_visit(db: Session, participant: Participant, page: Page, session: StudySession) -> PageEvent | None:
     """The visit of this page not yet submitted, if any."""
+    session_id = visit_session_id(page, session)
     return db.scalar(
         select(PageEvent)
         .where(
-            PageEvent.participant_id == participant_id,
+            PageEvent.participant_id == participant.id,
             PageEvent.page == page,
             PageEvent.session_id.is_(None) if session_id is None else PageEvent.session_id == session_id,
             PageEvent.submitted_at.is_(None),
@@ -204,88 +234,63 @@ def open_visit(db: Session, participant_id: int, page: str, session_id: int | No
     )
 
 
-def leave_page(db: Session, participant: Participant, page: str, now: datetime | None = None) -> str:
-    """Submit ``page``: stamp its visit and move the participant to the next page."""
+def visit_session_id(page: Page, session: StudySession) -> int | None:
+    """The session a page's visits belong to: the current one for a session's pages, else none."""
+    return session.id if flow.in_session(page) else None
+
+
+def leave_page(
+    db: Session,
+    participant: Participant,
+    study: StudyFile,
+    session: StudySession,
+    now: datetime | None = None,
+) -> Page:
+    """Submit the participant's page: stamp its visit and move them to the next page."""
     now = now or utcnow()
-    session = session_of(db, participant)
-    session_id = session.id if session is not None and page in flow.PER_SESSION else None
-    event = open_visit(db, participant.id, page, session_id) or enter_page(db, participant, page, session_id)
+    page = Page(participant.page)
+    event = open_visit(db, participant, page, session) or enter_page(db, participant, page, session)
     event.submitted_at = now
-    study = study_of(version_of(db, participant))
+    return advance(db, participant, study, now)
+
+
+def advance(db: Session, participant: Participant, study: StudyFile, now: datetime | None = None) -> Page:
+    """Move the participant from their page to the next one the study shows, ending the session when
+    that page was its last (the next one then opens after the study's spacing)."""
+    now = now or utcnow()
+    page = Page(participant.page)
     last = participant.session_number >= study.session_count()
-    participant.page = flow.page_after(page, bool(study.likert.items), last)
-    if participant.page == flow.WAIT and page != "demographics":
-        open_next_session(db, participant, study, now)
-    if participant.page == flow.DONE and session is not None:
-        session.status = SessionStatus.DONE.value
-    return participant.page
+    following = flow.following(page, study, last)
+    if flow.leaves_session(page, following):
+        end_session(db, participant, study, opens_next=not last, now=now)
+    return _move(participant, following)
 
 
-def open_next_session(db: Session, participant: Participant, study: StudyFile, now: datetime) -> None:
-    """The current session is done; the next opens after the study's spacing."""
+def end_session(
+    db: Session, participant: Participant, study: StudyFile, opens_next: bool, now: datetime
+) -> None:
+    """The current session is done; the next (if any) opens after the study's spacing."""
     current = session_of(db, participant)
     if current is not None:
         current.status = SessionStatus.DONE.value
-    participant.session_number += 1
-    following = session_of(db, participant)
-    if following is not None:
-        following.opens_at = now + timedelta(days=study.sessions.spacing_days)
-
-
-def give_consent(db: Session, participant: Participant, study: StudyFile, agreed: bool) -> None:
-    """Store the consent record of the study's text version, or refuse without agreement."""
-    if not agreed:
-        raise FormErrors(
-            {"agree": "To take part, tick the box to say you agree; otherwise you may close this page."}
-        )
-    if participant.consent is not None:
+    if not opens_next:
         return
-    text_sha = hashlib.sha256(study.consent.text.encode()).hexdigest()
-    db.add(Consent(participant_id=participant.id, version=study.consent.version, text_sha256=text_sha))
-    db.flush()
+    participant.session_number += 1
+    next_session = session_of(db, participant)
+    if next_session is not None:
+        next_session.opens_at = now + timedelta(days=study.sessions.spacing_days)
 
 
-def save_demographics(
-    db: Session, participant: Participant, study: StudyFile, form: Mapping[str, str]
-) -> Demographics:
-    """Validate and store the answers; each may be left blank (stored as NULL)."""
-    answers, errors = parse_demographics(form, study.demographics)
-    if errors:
-        raise FormErrors(errors)
-    if participant.demographics is not None:
-        return participant.demographics
-    row = Demographics(participant_id=participant.id, **answers)
-    db.add(row)
-    db.flush()
-    return row
-
-
-def parse_demographics(form: Mapping[str, str], asked: list[str]) -> tuple[dict[str, object], dict[str, str]]:
-    """The answers by field (None when blank) and the problems by field."""
-    answers: dict[str, object] = {}
-    errors: dict[str, str] = {}
-    for name in asked:
-        value = (form.get(name) or "").strip()
-        if not value:
-            answers[name] = None
-        elif name == "age":
-            if not value.isdigit() or int(value) not in AGE_RANGE:
-                errors[name] = (
-                    f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), or leave it blank."
-                )
-            else:
-                answers[name] = int(value)
-        elif name in CHOICES and value not in CHOICES[name]:
-            errors[name] = "Choose one of the options, or leave it blank."
-        else:
-            answers[name] = value[:255]
-    return answers, errors
+def _move(participant: Participant, page: Page) -> Page:
+    """Put the participant on ``page``: the one place that writes ``participant.page``."""
+    participant.page = page.value
+    return page
 
 
 def withdraw(db: Session, participant: Participant, actor: str, reason: str | None = None) -> None:
     """Withdraw the participant; their place in the balancing is given to the next enrolled."""
     participant.withdrawn_at = utcnow()
-    participant.page = flow.WITHDRAWN
+    _move(participant, Page.WITHDRAWN)
     db.add(
         AuditEvent(
             actor=actor,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -10,6 +9,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
+from app.core.hashing import text_sha256
 from app.models import Study, StudyVersion
 from app.studies.schemas import StudyFile, parse_study
 
@@ -17,7 +17,7 @@ from app.studies.schemas import StudyFile, parse_study
 def definition_sha256(study: StudyFile) -> str:
     """A fingerprint of what a study means (comments and layout of the file do not count)."""
     canonical = json.dumps(study.as_dict(), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canonical.encode()).hexdigest()
+    return text_sha256(canonical)
 
 
 def load_study(db: Session, text: str, source: str = "study file") -> StudyVersion:

@@ -12,6 +12,7 @@ from app.core.db import utcnow
 from app.core.errors import Conflict
 from app.editor import service
 from app.models import AuditEvent, SessionStatus, StudySession
+from app.participation.service import submit_due_sessions
 from tests.web import enrol_committed, load_bundled
 
 pytestmark = pytest.mark.db
@@ -47,7 +48,7 @@ def test_a_pause_freezes_the_time_left_and_moves_the_deadline_on_resume(db: Sess
     left = service.remaining_seconds(session, now)
     service.pause(db, session, "researcher:1", "fire alarm", now=now)
     assert service.remaining_seconds(session, now + timedelta(minutes=3)) == left
-    assert service.submit_due_sessions(db, now + timedelta(hours=1)) == [], "a paused clock never runs out"
+    assert submit_due_sessions(db, now + timedelta(hours=1)) == [], "a paused clock never runs out"
     deadline = session.deadline_at
     assert deadline is not None
     service.resume(db, session, "researcher:1", "back", now=now + timedelta(minutes=3))
