@@ -4,42 +4,7 @@
 const test = require("node:test");
 const assert = require("node:assert/strict");
 const { createSaver, recoverLocalCopy } = require("../../app/static/js/saver.js");
-
-/** A clock whose timers run only when the test moves time forward. */
-function fakeClock() {
-  let t = 0;
-  let timers = [];
-  let nextId = 1;
-  return {
-    now: () => t,
-    setTimeout: (fn, ms) => {
-      const id = nextId++;
-      timers.push({ id, at: t + ms, fn });
-      return id;
-    },
-    clearTimeout: (id) => {
-      timers = timers.filter((timer) => timer.id !== id);
-    },
-    async advance(ms) {
-      const end = t + ms;
-      for (;;) {
-        timers.sort((a, b) => a.at - b.at);
-        const next = timers[0];
-        if (!next || next.at > end) break;
-        timers.shift();
-        t = next.at;
-        next.fn();
-        await settle();
-      }
-      t = end;
-      await settle();
-    },
-  };
-}
-
-function settle() {
-  return new Promise((resolve) => setImmediate(resolve));
-}
+const { fakeClock } = require("./fakes.js");
 
 function memoryStorage() {
   const items = new Map();

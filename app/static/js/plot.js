@@ -87,12 +87,14 @@
   /**
    * Draw the chart in element.
    * options: scoreLabel, lowerIsBetter, baseline {games, score} or null,
-   *   earlierRuns [{id, number, games, score}].
+   *   earlierRuns [{id, number, games, score}]; for tests: Plotly, setTimeout, clearTimeout.
    * Returns the chart's handle, or null when Plotly did not load (the editor still works).
    */
   function createPlot(element, options) {
-    const Plotly = root.Plotly;
+    const Plotly = options.Plotly || root.Plotly;
     if (!Plotly) return null;
+    const setTimer = options.setTimeout || root.setTimeout.bind(root);
+    const clearTimer = options.clearTimeout || root.clearTimeout.bind(root);
     const traces = [];
     const traceOf = new Map(); // "runId:repetition" -> trace index
     const seen = new Set(); // "runId:repetition:index": a reconnect may send a batch twice
@@ -135,11 +137,11 @@
       if (!pending.has(index)) pending.set(index, { x: [], y: [] });
       pending.get(index).x.push(x);
       pending.get(index).y.push(y);
-      if (flushTimer === null) flushTimer = root.setTimeout(flush, FLUSH_MS);
+      if (flushTimer === null) flushTimer = setTimer(flush, FLUSH_MS);
     }
 
     function flush() {
-      if (flushTimer !== null) root.clearTimeout(flushTimer);
+      if (flushTimer !== null) clearTimer(flushTimer);
       flushTimer = null;
       if (!pending.size) return;
       const indices = Array.from(pending.keys());
@@ -198,7 +200,7 @@
     };
   }
 
-  const api = { createPlot: createPlot, runColour: runColour };
+  const api = { createPlot: createPlot, runColour: runColour, FLUSH_MS: FLUSH_MS };
   if (typeof module === "object" && module.exports) module.exports = api;
   root.SasslabPlot = api;
 })(typeof window !== "undefined" ? window : globalThis);
