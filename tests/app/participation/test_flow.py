@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from datetime import timedelta
 from pathlib import Path
 
@@ -30,7 +30,9 @@ from app.models import (
     TlxResponse,
 )
 from app.participation import flow
-from app.participation.service import withdraw
+from app.participation.service import Enrolment, withdraw
+from app.studies.schemas import STUDIES_DIR
+from app.studies.service import load_study
 from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 pytestmark = pytest.mark.db
@@ -323,3 +325,86 @@ def test_latin_square_orders_balance_positions(conditions: list[str]) -> None:
     if len(conditions) % 2 == 0:
         pairs = Counter((row[i], row[i + 1]) for row in rows for i in range(len(row) - 1))
         assert len(pairs) == len(conditions) * (len(conditions) - 1) and set(pairs.values()) == {1}
+
+
+def demo_text(change: Callable[[str], str]) -> str:
+    """The demo study's file, changed."""
+    return change((STUDIES_DIR / "demo.toml").read_text(encoding="utf-8"))
+
+
+def enrolled_in(db: Session, text: str) -> Enrolment:
+    """A participant enrolled in the study of this file."""
+    version = load_study(db, text)
+    db.commit()
+    return enrol_committed(db, version)[0]
+
+
+def submit_the_editor(bot: Bot) -> str:
+    """From the tutorial, open the editor and submit its code; where the server sends the browser."""
+    bot.submit("/s/tutorial")
+    source = bot.editor_data()["source"]
+    redirect: str = bot.api("POST", "/api/editor/submit", {"source": source, "seq": 1}).json()["redirect"]
+    bot.open(redirect)
+    return redirect
+
+
+def finish_a_demo_session(bot: Bot) -> None:
+    """Tutorial, editor, TLX and Likert items, every answer left blank."""
+    assert submit_the_editor(bot) == "/s/tlx"
+    bot.submit("/s/tlx", {})
+    bot.submit("/s/likert", {})
+
+
+def test_a_study_without_the_tlx_goes_from_the_editor_to_the_likert_page(app: FastAPI, db: Session) -> None:
+    enrolled = enrolled_in(db, demo_text(lambda text: text.replace("[tlx]\n", "[tlx]\nenabled = false\n")))
+    bot = Bot(app)
+    bot.through_intake(link(enrolled.token))
+    assert submit_the_editor(bot) == "/s/likert"
+    assert bot.open("/s/tlx").url.path == "/s/likert"
+    bot.submit("/s/likert", {})
+    assert bot.path == "/s/tutorial", "the second session follows"
+    assert db.scalar(select(TlxResponse.id)) is None
+    assert db.scalar(select(PageEvent.id).where(PageEvent.page == "tlx")) is None
+
+
+def test_experiment_3s_experts_go_from_the_editor_to_their_next_session(app: FastAPI, db: Session) -> None:
+    enrolled = enrol_committed(db, load_bundled(db, "exp3-experts"))[0]
+    bot = Bot(app)
+    bot.through_intake(link(enrolled.token))
+    assert submit_the_editor(bot) == "/s/wait"
+    assert bot.path == "/s/tutorial", "the next session opens at once"
+    assert fresh(db, enrolled.participant).session_number == 2
+    assert db.scalar(select(TlxResponse.id)) is None
+
+
+def test_the_debrief_comes_once_after_the_last_session_then_the_end(app: FastAPI, db: Session) -> None:
+    enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
+    bot = Bot(app)
+    bot.through_intake(link(enrolled.token))
+    finish_a_demo_session(bot)
+    assert bot.path == "/s/tutorial"
+    finish_a_demo_session(bot)
+    assert bot.path == "/s/debrief"
+    assert "What the demo was about" in bot.page.text if bot.page else False
+    assert bot.open("/s/").url.path == "/s/debrief", "a reload stays on the debrief"
+    bot.submit("/s/debrief")
+    assert bot.path == "/s/done"
+    assert bot.open("/s/debrief").url.path == "/s/done"
+    visits = db.scalars(select(PageEvent).where(PageEvent.page == "debrief")).all()
+    assert [(visit.session_id, visit.submitted_at is not None) for visit in visits] == [(None, True)]
+    statuses = db.scalars(
+        select(StudySession.status).where(StudySession.participant_id == enrolled.participant.id)
+    ).all()
+    assert statuses == ["done", "done"]
+
+
+def test_without_a_debrief_text_the_last_session_ends_on_the_thank_you_page(
+    app: FastAPI, db: Session
+) -> None:
+    enrolled = enrolled_in(db, demo_text(lambda text: text.split("\n[debrief]")[0]))
+    bot = Bot(app)
+    bot.through_intake(link(enrolled.token))
+    finish_a_demo_session(bot)
+    finish_a_demo_session(bot)
+    assert bot.path == "/s/done"
+    assert bot.open("/s/debrief").url.path == "/s/done"

@@ -1,0 +1,62 @@
+"""Submitting a session: what is stored when nothing was saved, and where the participant goes next."""
+
+from __future__ import annotations
+
+import pytest
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.core.hashing import text_sha256
+from app.editor import service
+from app.models import Page, Participant, StudySession, Submission
+from app.participation.service import advance, submit_session
+from app.studies.schemas import StudyFile
+from app.studies.service import study_of
+from tests.web import enrol_committed, load_bundled
+
+pytestmark = pytest.mark.db
+
+
+def expert_writing_tiles(db: Session) -> tuple[Participant, StudyFile, StudySession]:
+    """Experiment 3's Pursuit expert whose first session is QA, written as tiles(state), in the editor."""
+    version = load_bundled(db, "exp3-experts")
+    # Twelve enrolments give each group each of its six orders once.
+    cohort = [enrolment.participant for enrolment in enrol_committed(db, version, 12)]
+    participant = next(p for p in cohort if p.group_key == "pursuit" and p.condition_order[0] == "QA")
+    session = db.scalar(
+        select(StudySession).where(StudySession.participant_id == participant.id, StudySession.number == 1)
+    )
+    assert session is not None
+    study = study_of(version)
+    while participant.page != Page.EDITOR:
+        advance(db, participant, study)
+    service.start_editing(session)
+    db.commit()
+    return participant, study, session
+
+
+def test_an_automatic_submission_without_saved_code_stores_the_groups_own_template(db: Session) -> None:
+    participant, study, session = expert_writing_tiles(db)
+    assert submit_session(db, participant, study, session, automatic=True)
+    submission = db.scalar(select(Submission).where(Submission.session_id == session.id))
+    assert submission is not None and submission.snapshot_id is None
+    assert submission.source == service.template_source("pursuit-v1", "QA", tile_coding=True)
+    assert "def tiles(state)" in submission.source and "def abstract(" not in submission.source
+    assert submission.sha256 == text_sha256(submission.source)
+
+
+def test_the_editor_shows_the_same_template_it_would_submit(db: Session) -> None:
+    participant, study, session = expert_writing_tiles(db)
+    shown = service.current_source(db, session, study.group(participant.group_key))
+    assert submit_session(db, participant, study, session, automatic=False)
+    submission = db.scalar(select(Submission).where(Submission.session_id == session.id))
+    assert submission is not None and submission.source == shown
+
+
+def test_a_submission_moves_the_participant_on_once(db: Session) -> None:
+    participant, study, session = expert_writing_tiles(db)
+    assert submit_session(db, participant, study, session, automatic=False)
+    assert participant.page == Page.WAIT, "Experiment 3 asks no TLX and has no Likert items"
+    assert participant.session_number == 2
+    assert not submit_session(db, participant, study, session, automatic=True), "submitted once"
+    assert (participant.page, participant.session_number) == (Page.WAIT, 2)
