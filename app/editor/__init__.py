@@ -1,1 +1,1 @@
-"""The timed session editor: autosave, static check, test runs, the live curve, submit."""
+"""The timed session editor: its page, the clock, autosave, static check, starting test runs, submit."""

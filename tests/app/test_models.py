@@ -1,17 +1,17 @@
-"""The run models against a migrated database: time zones, JSON, constraints, cascades."""
+"""The models against a migrated database: time zones, JSON, constraints, cascades."""
 
 from __future__ import annotations
 
 from datetime import UTC, datetime, timedelta, timezone
 
 import pytest
-from sqlalchemy import Engine, delete, func, select
+from sqlalchemy import Engine, delete, func, select, update
 from sqlalchemy.exc import IntegrityError, StatementError
 from sqlalchemy.orm import Session, selectinload
 
 from app.core.db import make_session_factory
-from app.models import Evaluation, Run, RunBatch, RunStatus
-from tests.app.factories import make_batch, make_evaluation, make_run
+from app.models import Evaluation, Page, Participant, Run, RunBatch, RunStatus, StudySession
+from tests.app.factories import make_batch, make_evaluation, make_run, make_session
 
 pytestmark = pytest.mark.db
 
@@ -154,3 +154,19 @@ def test_large_seeds_fit(db: Session, engine: Engine) -> None:
     db.add(run)
     db.commit()
     assert reloaded(engine, run.id).seed == 2**63 - 1
+
+
+def test_a_participant_may_be_on_every_page_and_no_other(db: Session) -> None:
+    session = db.get_one(StudySession, make_session(db))
+    for page in Page:
+        db.execute(update(Participant).where(Participant.id == session.participant_id).values(page=page))
+    db.commit()
+    with pytest.raises(IntegrityError):
+        db.execute(update(Participant).where(Participant.id == session.participant_id).values(page="lobby"))
+
+
+def test_a_run_shows_its_participant_the_error_but_not_the_platforms_detail() -> None:
+    failed = make_run(error_kind="exception", error_message="boom", error_line=3, error_detail="trace")
+    assert failed.participant_error() == {"kind": "exception", "message": "boom", "line": 3}
+    assert make_run().participant_error() is None
+    assert make_run(result={"replay": {"frames": [1]}}).has_replay and not make_run().has_replay
