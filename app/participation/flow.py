@@ -76,7 +76,7 @@ STEPS = (
     # Left when the session opens (service.resolve_page), not by a form.
     Step(Page.WAIT, Scope.BETWEEN, pages.show_wait),
     Step(Page.TUTORIAL, Scope.SESSION, pages.show_tutorial, pages.submit_tutorial),
-    # Left by the editor's own submit, or its deadline (app/editor).
+    # Left by the editor's submit call or its deadline (service.submit_session).
     Step(Page.EDITOR, Scope.SESSION, show_editor),
     Step(Page.TLX, Scope.SESSION, pages.show_tlx, pages.submit_tlx, shown=asks_tlx),
     Step(Page.LIKERT, Scope.SESSION, pages.show_likert, pages.submit_likert, shown=asks_likert),
