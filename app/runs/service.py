@@ -8,7 +8,6 @@ worker or a sweep can never write a run twice.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -20,6 +19,7 @@ from sqlalchemy import CursorResult, Executable, delete, select, update
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
+from app.core.hashing import text_sha256
 from app.jobs import Job, enqueue_after_commit
 from app.models import Evaluation, Run, RunBatch
 from app.models.run import EvaluationStatus, RunKind, RunStatus
@@ -56,7 +56,7 @@ def updated(db: Session, statement: Executable) -> int:
 
 def source_hash(source: str | None) -> str | None:
     """The SHA-256 of a participant's file."""
-    return hashlib.sha256(source.encode()).hexdigest() if source is not None else None
+    return text_sha256(source) if source is not None else None
 
 
 def new_run(kind: RunKind, request: RunRequest, limits: dict[str, Any], **links: Any) -> Run:
