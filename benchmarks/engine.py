@@ -100,10 +100,12 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
     domain = get_domain("soccer")
     procedure = get_procedure(domain, "test")
     if quick:
-        procedure = Procedure("test", 200, 50, 1000)
+        procedure = Procedure(name="test", train_games=200, batch_games=50, test_games=1000)
     q = timed_run(domain, "Q", None, procedure)
     qs = timed_run(domain, "QS", SOCCER_SIMILAR, procedure)
-    training = Procedure("cost", 2000 if not quick else 200, procedure.batch_games, 0)
+    training = Procedure(
+        name="cost", train_games=2000 if not quick else 200, batch_games=procedure.batch_games, test_games=0
+    )
     qs_cost = cost_ratio(
         timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
         timed_run(domain, "Q", None, training),
@@ -139,13 +141,14 @@ def pursuit_figures(quick: bool, log: Log) -> dict[str, Any]:
     domain = get_domain("pursuit")
     procedure = get_procedure(domain, "test")
     if quick:
-        procedure = Procedure("test", 2000, 100, 0)
+        procedure = Procedure(name="test", train_games=2000, batch_games=100, test_games=0)
     q = timed_run(domain, "Q", None, procedure)
     qr = timed_run(domain, "QR", PURSUIT_SHAPING, procedure)
-    short = Procedure("cost", 500 if quick else 3000, 100, 0)
+    short = Procedure(name="cost", train_games=500 if quick else 3000, batch_games=100, test_games=0)
     q_short = timed_run(domain, "Q", None, short)
     qs_short = timed_run(domain, "QS", PURSUIT_SIMILAR, short, precompile=True)
-    study = Procedure("study", 10_000, 100, 0)  # the study's timing: 10,000 training games
+    # the study's timing: 10,000 training games
+    study = Procedure(name="study", train_games=10_000, batch_games=100, test_games=0)
     q_study = timed_run(domain, "Q", None, study)
     qs_study = timed_run(domain, "QS", PURSUIT_SIMILAR, study)
     qs_test = timed_run(domain, "QS", PURSUIT_SIMILAR, procedure)

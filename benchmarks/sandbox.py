@@ -28,11 +28,11 @@ REFERENCE = Path(__file__).resolve().parents[1] / "study_assets" / "reference"
 CASES = {
     "soccer Q": RunRequest("soccer-v1", "Q"),
     "soccer QS (reference, compiled)": RunRequest(
-        "soccer-v1", "QS", (REFERENCE / "soccer" / "qs_shift_mirror.py").read_text()
+        "soccer-v1", "QS", source=(REFERENCE / "soccer" / "qs_shift_mirror.py").read_text()
     ),
     "pursuit Q": RunRequest("pursuit-v1", "Q"),
     "pursuit QR (toward the prey)": RunRequest(
-        "pursuit-v1", "QR", (REFERENCE / "pursuit" / "qr_toward_prey.py").read_text()
+        "pursuit-v1", "QR", source=(REFERENCE / "pursuit" / "qr_toward_prey.py").read_text()
     ),
 }
 

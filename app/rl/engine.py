@@ -13,15 +13,31 @@ from typing import Any
 
 import numpy as np
 
-from app.rl.agents.config import AgentSpec
-from app.rl.agents.kernels import CB_SHAPING, CB_SIMILAR, FAILED, GROW, OK
+from app.rl.agents.config import AgentSpec, LearnerConfig
+from app.rl.agents.kernels import (
+    CALLBACK_SLOTS,
+    CB_SHAPING,
+    CB_SIMILAR,
+    CONFIG_SLOTS,
+    FAILED,
+    GROW,
+    OK,
+    PARAMETER_SLOTS,
+    S_STEPS,
+    STAT_SLOTS,
+)
 from app.rl.agents.tables import (
     ABSTRACT,
+    FAULT_ACTION,
+    FAULT_CALLBACK,
+    FAULT_NEXT_STATE,
+    FAULT_STATE,
     MAX_PAIRS,
     MAX_TILES,
     RAW,
     TILE_CAPACITY,
     TILES,
+    WEIGHT_UPDATES,
     HookCache,
     grown,
     new_cache,
@@ -35,6 +51,14 @@ ABSTRACT_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
 TILES_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
 SHAPING_CB = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
 SIMILAR_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
+
+
+def address_of(callback: Any) -> int:
+    """The C function pointer of a ctypes callback, as the compiled loop calls it."""
+    pointer = ctypes.cast(callback, ctypes.c_void_p).value
+    if pointer is None:
+        raise RuntimeError("a callback without an address")
+    return pointer
 
 
 class Bridge:
@@ -51,26 +75,25 @@ class Bridge:
         self.error: HookError | None = None
         self.abstract_ids: dict[Hashable, int] = {}
         self.tile_ids: dict[Hashable, int] = {}
-        self.callbacks = (
-            ABSTRACT_CB(self._guard(self.abstract, -1)),
-            TILES_CB(self._guard(self.tiles, -1)),
-            SHAPING_CB(self._guard(self.shaping, float("nan"))),
-            SIMILAR_CB(self._guard(self.similar, -1)),
-        )
+        self.callbacks = {
+            "abstract": ABSTRACT_CB(self._guard(self.abstract, -1)),
+            "tiles": TILES_CB(self._guard(self.tiles, -1)),
+            "shaping": SHAPING_CB(self._guard(self.shaping, float("nan"))),
+            "similar": SIMILAR_CB(self._guard(self.similar, -1)),
+        }
         # The compiled loop holds only the addresses; self.callbacks keeps them alive.
-        self.addresses = np.array(
-            [ctypes.cast(cb, ctypes.c_void_p).value for cb in self.callbacks], dtype=np.int64
-        )
+        # A hook compiled from the participant's code replaces its Python callback.
+        addresses = {name: address_of(callback) for name, callback in self.callbacks.items()}
         if native:
-            for index, name in ((CB_SHAPING, "shaping"), (CB_SIMILAR, "similar")):
-                if name in native.addresses:
-                    self.addresses[index] = native.addresses[name]
+            addresses.update(native.addresses)
+        self.addresses = CALLBACK_SLOTS.pack(**addresses)
 
     def explain_fault(self, fault: np.ndarray) -> HookError:
         """The error behind a failed callback: kept from Python, or reproduced in Python."""
         if self.error is not None:
             return self.error
-        which, s, a, s2 = (int(v) for v in fault[1:5])
+        which = int(fault[FAULT_CALLBACK])
+        s, a, s2 = int(fault[FAULT_STATE]), int(fault[FAULT_ACTION]), int(fault[FAULT_NEXT_STATE])
         try:
             if which == CB_SHAPING:
                 self.shaping(s, a, s2)
@@ -152,9 +175,20 @@ class Bridge:
 
 def feature_mode(spec: AgentSpec) -> int:
     """How states map to weight rows for this agent."""
-    if spec.condition == "QA":
+    if spec.features.abstracts:
         return TILES if spec.tile_coding else ABSTRACT
     return RAW
+
+
+def learner_parameters(learner: LearnerConfig) -> np.ndarray:
+    """The learner's parameters as the compiled loop reads them."""
+    return PARAMETER_SLOTS.pack(
+        alpha=learner.alpha,
+        gamma=learner.gamma,
+        epsilon=learner.epsilon,
+        lam=learner.lam,
+        trace_cutoff=learner.trace_cutoff,
+    )
 
 
 def native_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
@@ -187,8 +221,7 @@ class Trainer:
         self.spec = spec
         self.rng = rng
         mode = feature_mode(spec)
-        uses_shaping = "R" in spec.condition[1:]
-        uses_similar = "S" in spec.condition[1:]
+        features = spec.features
         native = native_hooks(hooks, domain) if hooks and compiled_hooks else None
         compiled = native.addresses if native else {}
         # Compiled hooks are called every time instead of cached (similar only in RAW mode,
@@ -199,44 +232,41 @@ class Trainer:
             "similar" in compiled and mode == RAW and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE
         )
         self.cache = new_cache(
-            domain.n_states, mode, uses_shaping and not direct_shaping, uses_similar and not direct_similar
+            domain.n_states,
+            mode,
+            shaping=features.uses_shaping and not direct_shaping,
+            similar=features.uses_similar and not direct_similar,
         )
         rows = TILE_CAPACITY if mode == TILES else domain.n_states
         self.learners = [new_learner(rows, domain.n_actions, spec.learner) for _ in range(domain.learners)]
         self.bridge = Bridge(hooks, domain, self.cache, native)
-        self.cfg = np.array(
-            [
-                mode,
-                uses_shaping,
-                uses_similar,
-                spec.learner.ties_random,
-                domain.n_actions,
-                domain.n_states,
-                direct_shaping,
-                direct_similar,
-            ],
-            dtype=np.int64,
+        self.cfg = CONFIG_SLOTS.pack(
+            mode=mode,
+            uses_shaping=features.uses_shaping,
+            uses_similar=features.uses_similar,
+            ties_random=spec.learner.ties_random,
+            actions=domain.n_actions,
+            states=domain.n_states,
+            direct_shaping=direct_shaping,
+            direct_similar=direct_similar,
         )
-        learner = spec.learner
-        self.par = np.array(
-            [learner.alpha, learner.gamma, learner.epsilon, learner.lam, learner.trace_cutoff],
-            dtype=np.float64,
-        )
+        self.par = learner_parameters(spec.learner)
         self.opts = domain.options_array(spec.options)
-        self.ep = np.zeros(domain.episode_size, dtype=np.int64)
-        self.stats = np.zeros(1, dtype=np.int64)
+        self.ep = domain.episode_slots.zeros()
+        self.in_game = domain.episode_slots.index("in_game")
+        self.stats = STAT_SLOTS.zeros()
         self.scratch_vals = np.zeros(domain.n_actions, dtype=np.float64)
         self.scratch_rows = np.zeros(MAX_TILES, dtype=np.int64)
 
     @property
     def env_steps(self) -> int:
         """Environment iterations so far."""
-        return int(self.stats[0])
+        return int(self.stats[S_STEPS])
 
     @property
     def q_updates(self) -> int:
         """Weight updates so far."""
-        return sum(int(learner.counters[1]) for learner in self.learners)
+        return sum(int(learner.counters[WEIGHT_UPDATES]) for learner in self.learners)
 
     @property
     def hook_calls(self) -> int:
@@ -247,7 +277,7 @@ class Trainer:
         """Play ``n_games`` whole games; each game's outcome (the domain's raw result)."""
         results = np.zeros(n_games, dtype=np.int64)
         done = 0
-        self.ep[0] = 0  # a batch starts a fresh game
+        self.ep[self.in_game] = 0  # a batch starts a fresh game
         while done < n_games:
             with FaultWatch():
                 status, ended = self._kernel(n_games - done, learning, results[done:])

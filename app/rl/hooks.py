@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from app.rl.agents.config import HOOKS_OF_CONDITION
+from app.rl.agents.config import features_of
 
 FILENAME = "agent.py"
 PARAMETERS = {
@@ -84,11 +84,7 @@ def short_repr(value: object) -> str:
 
 def required_functions(condition: str, tile_coding: bool = False) -> tuple[str, ...]:
     """The functions a condition's file must define."""
-    if condition not in HOOKS_OF_CONDITION:
-        raise ValueError(f"unknown condition {condition!r}; expected one of {list(HOOKS_OF_CONDITION)}")
-    if condition == "QA" and tile_coding:
-        return ("tiles",)
-    return HOOKS_OF_CONDITION[condition]
+    return features_of(condition).hooks(tile_coding)
 
 
 def check_source(source: str, condition: str, tile_coding: bool = False, filename: str = FILENAME) -> None:

@@ -24,14 +24,14 @@ import textwrap
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
 from numba import types as nbt
 
 from app.rl.agents.jit import loop
-from app.rl.agents.tables import FAULT, MAX_PAIRS, SCRATCH_KEY, SCRATCH_SIGMA
+from app.rl.agents.tables import FAULT, FAULT_FAILED, MAX_PAIRS, SCRATCH_KEY, SCRATCH_SIGMA
 from app.rl.domains import pursuit, soccer
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import Hooks, pair_keys
@@ -39,6 +39,14 @@ from app.rl.hooks import Hooks, pair_keys
 NATIVE_HOOKS = ("shaping", "similar")
 SAMPLE = 64
 DOMAIN_MODULES = {soccer.__name__, pursuit.__name__}
+
+
+class NativeCodec(NamedTuple):
+    """A domain's state encoding and validity check, compiled."""
+
+    decode: Any
+    encode: Any
+    valid: Any
 
 
 @dataclass
@@ -74,10 +82,10 @@ def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec) -> Any:
     if name == "similar" and isinstance(function, types.FunctionType):
         function = with_typed_empty_lists(function, EMPTY_PAIRS[domain.id])
     jitted = jit_tree(function, hooks.filename, {})
-    decode, encode, valid = NATIVE_CODECS[domain.id]
+    codec = NATIVE_CODECS[domain.id]
     if name == "shaping":
-        return shaping_wrapper(jitted, decode)
-    return similar_wrapper(jitted, decode, encode, valid, domain.n_actions)
+        return shaping_wrapper(jitted, codec.decode)
+    return similar_wrapper(jitted, codec.decode, codec.encode, codec.valid, domain.n_actions)
 
 
 EMPTY_LIST_FACTORY = "__sasslab_empty_pairs__"
@@ -232,7 +240,7 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
         )
         with FaultWatch():
             native = call(s, a, s2) if name == "shaping" else call(s, a)
-            faulted = bool(FAULT[0])
+            faulted = bool(FAULT[FAULT_FAILED])
         if faulted:
             raise ValueError("the compiled function raised on a sample input")
         if name == "shaping":
@@ -254,16 +262,16 @@ def python_pairs(hooks: Hooks, domain: DomainSpec, s: int, a: int) -> dict[int, 
 
 
 class FaultWatch:
-    """While active, an exception numba reports as unraisable sets FAULT[0] instead of printing."""
+    """While active, an exception numba reports as unraisable sets FAULT's flag instead of printing."""
 
     def __enter__(self) -> FaultWatch:
-        FAULT[0] = 0
+        FAULT[FAULT_FAILED] = 0
         self.previous = sys.unraisablehook
         sys.unraisablehook = self._record
         return self
 
     def _record(self, unraisable: Any) -> None:
-        FAULT[0] = 1
+        FAULT[FAULT_FAILED] = 1
 
     def __exit__(self, *exc: object) -> None:
         sys.unraisablehook = self.previous
@@ -344,8 +352,8 @@ def empty_pursuit_pairs() -> Any:
 
 EMPTY_PAIRS = {"soccer-v1": empty_soccer_pairs, "pursuit-v1": empty_pursuit_pairs}
 NATIVE_CODECS = {
-    "soccer-v1": (soccer_decode, soccer_encode, soccer_valid),
-    "pursuit-v1": (pursuit_decode, pursuit_encode, pursuit_valid),
+    "soccer-v1": NativeCodec(decode=soccer_decode, encode=soccer_encode, valid=soccer_valid),
+    "pursuit-v1": NativeCodec(decode=pursuit_decode, encode=pursuit_encode, valid=pursuit_valid),
 }
 # Helpers whose Python form numba cannot compile (isinstance on arbitrary objects).
 TWINS: dict[int, Any] = {id(soccer.is_state): soccer_valid, id(pursuit.is_state): pursuit_valid}

@@ -26,8 +26,8 @@ from app.rl.agents.config import PursuitOptions, SoccerOptions
 from app.rl.agents.tables import ABSTRACT, EMPTY, RAW
 from app.rl.domains import pursuit, soccer
 from app.rl.engine import Trainer, feature_mode
-from app.rl.hooks import HookError
 from app.rl.frames import PURSUIT_ID, SOCCER_ID, Frame, frame_of
+from app.rl.hooks import HookError
 
 MAX_FRAMES = 600
 """Frames kept of one game (the start and 599 moves): a Pursuit game may last 5,000."""

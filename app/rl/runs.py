@@ -11,10 +11,10 @@ also gets, in a successful result, ``"replay"``: one greedy game of the trained 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import KW_ONLY, asdict, dataclass, field, fields, replace
 from typing import Any
 
-from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec
+from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec, features_of
 from app.rl.domains.registry import DomainSpec, get_domain
 from app.rl.engine import Trainer
 from app.rl.hooks import HookError, Hooks, load_hooks
@@ -24,10 +24,14 @@ from app.rl.training import Batch, RunResult, get_procedure, iter_run
 
 @dataclass(frozen=True)
 class RunRequest:
-    """Everything needed to run (and re-run exactly) one agent by one procedure."""
+    """Everything needed to run (and re-run exactly) one agent by one procedure.
+
+    The domain and condition may be given by position; every other field by keyword.
+    """
 
     domain: str
     condition: str
+    _: KW_ONLY
     source: str | None = None
     """The participant's file; None for the baseline Q agent."""
     procedure: str = "test"
@@ -61,7 +65,7 @@ class RunRequest:
         domain = get_domain_or_error(self.domain)
         if self.condition.upper() not in CONDITIONS:
             raise ValueError(f"condition must be one of {list(CONDITIONS)}, not {self.condition!r}")
-        if self.condition.upper() != "Q" and not isinstance(self.source, str):
+        if features_of(self.condition.upper()).needs_source and not isinstance(self.source, str):
             raise ValueError(f"condition {self.condition} needs the participant's source")
         if self.procedure not in domain.procedures:
             raise ValueError(f"procedure must be one of {sorted(domain.procedures)}")
@@ -102,16 +106,16 @@ def agent_spec(request: RunRequest, domain: DomainSpec) -> AgentSpec:
         learner = learner.with_(lam=float(request.lam), trace_cutoff=1e-9)
     study_options: Any = domain.default_options()
     return AgentSpec(
-        request.condition.upper(),
-        learner,
-        replace(study_options, **request.options),
+        condition=request.condition.upper(),
+        learner=learner,
+        options=replace(study_options, **request.options),
         tile_coding=request.tile_coding,
     )
 
 
 def load(request: RunRequest, domain: DomainSpec, filename: str = "agent.py") -> Hooks | None:
     """The participant's functions, checked (HookError on a mistake)."""
-    if request.source is None or request.condition.upper() == "Q":
+    if request.source is None or not features_of(request.condition.upper()).needs_source:
         return None
     return load_hooks(
         request.source,
@@ -158,11 +162,11 @@ def stream(request: RunRequest, filename: str = "agent.py") -> Iterator[dict[str
             agent_spec(request, domain),
             hooks,
             get_procedure(domain, request.procedure),
-            request.seed,
-            request.repetitions,
-            request.compiled_hooks,
-            request.first_repetition,
-            trained if request.replay else None,
+            seed=request.seed,
+            repetitions=request.repetitions,
+            compiled_hooks=request.compiled_hooks,
+            first=request.first_repetition,
+            trained=trained if request.replay else None,
         )
         while True:
             try:

@@ -153,14 +153,29 @@ def iter_run(
     """
     count = repetitions or procedure.repetitions
     result = RunResult(
-        domain.id, spec.condition, procedure.name, seed, domain.lower_is_better, agent=spec.as_dict()
+        domain=domain.id,
+        condition=spec.condition,
+        procedure=procedure.name,
+        seed=seed,
+        lower_is_better=domain.lower_is_better,
+        agent=spec.as_dict(),
     )
     result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
     started = time.perf_counter()
     for index, rng in enumerate(repetition_rngs(seed, first + count)[first:], start=first):
         trainers: list[Trainer] = []
         curve = []
-        for batch in iter_repetition(domain, spec, hooks, procedure, rng, index, trainers, compiled_hooks):
+        repetition = iter_repetition(
+            domain,
+            spec,
+            hooks,
+            procedure,
+            rng,
+            repetition=index,
+            trainer_out=trainers,
+            compiled_hooks=compiled_hooks,
+        )
+        for batch in repetition:
             curve.append(batch.score)
             yield batch
         result.curves.append(curve)
@@ -187,7 +202,9 @@ def run_procedure(
 
     ``compiled_hooks=False`` keeps the participant's functions in Python (same results).
     """
-    runner = iter_run(domain, spec, hooks, procedure, seed, repetitions, compiled_hooks)
+    runner = iter_run(
+        domain, spec, hooks, procedure, seed=seed, repetitions=repetitions, compiled_hooks=compiled_hooks
+    )
     while True:
         try:
             batch = next(runner)

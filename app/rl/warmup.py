@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from app.rl.agents.config import AgentSpec
-from app.rl.agents.tables import grown, new_cache
+from app.rl.agents.tables import RAW, grown, new_cache
 from app.rl.domains.registry import DOMAINS
 from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks
@@ -22,7 +22,7 @@ def warm_all() -> float:
         trainer = Trainer(domain, spec, None, np.random.default_rng(0))
         trainer.play(1, learning=True)
         trainer.play(1, learning=False)
-    cache = new_cache(8, 0, True, True)
+    cache = new_cache(8, RAW, shaping=True, similar=True)
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
     warm_native()

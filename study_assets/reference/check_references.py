@@ -29,8 +29,11 @@ from app.rl.hooks import check_source, load_hooks  # noqa: E402
 from app.rl.training import Procedure, run_procedure  # noqa: E402
 
 ASSETS = ROOT / "study_assets"
-BRIEF = {"soccer": Procedure("brief", 1000, 50, 1000), "pursuit": Procedure("brief", 3000, 100, 0)}
-SOCCER_TEST = Procedure("test", 1000, 50, 10_000)
+BRIEF = {
+    "soccer": Procedure(name="brief", train_games=1000, batch_games=50, test_games=1000),
+    "pursuit": Procedure(name="brief", train_games=3000, batch_games=100, test_games=0),
+}
+SOCCER_TEST = Procedure(name="test", train_games=1000, batch_games=50, test_games=10_000)
 EXTRA: dict[str, object] = {}
 
 # (domain, file, condition, tile coding)

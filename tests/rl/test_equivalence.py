@@ -200,7 +200,7 @@ def curve(domain, spec, procedure, seed, hooks=None, repetitions=None):
 @pytest.mark.parametrize(
     ("domain", "spec", "procedure"),
     [
-        (SOCCER, SOCCER_Q, Procedure("t", 200, 50, 300)),
+        (SOCCER, SOCCER_Q, Procedure(name="t", train_games=200, batch_games=50, test_games=300)),
         (
             SOCCER,
             AgentSpec(
@@ -208,10 +208,10 @@ def curve(domain, spec, procedure, seed, hooks=None, repetitions=None):
                 SOCCER_LEARNER,
                 SoccerOptions(random_goal_potential=True, opponent_avoids_collisions=True),
             ),
-            Procedure("t", 100, 50, 100),
+            Procedure(name="t", train_games=100, batch_games=50, test_games=100),
         ),
-        (PURSUIT, PURSUIT_Q, Procedure("t", 20, 10, 0)),
-        (PURSUIT, PURSUIT_Q, Procedure("t", 10, 5, 5)),
+        (PURSUIT, PURSUIT_Q, Procedure(name="t", train_games=20, batch_games=10, test_games=0)),
+        (PURSUIT, PURSUIT_Q, Procedure(name="t", train_games=10, batch_games=5, test_games=5)),
     ],
 )
 def test_run_is_reproducible_for_a_seed(domain, spec, procedure):
@@ -228,14 +228,16 @@ def test_qs_run_is_reproducible_for_a_seed():
     def run(seed):
         hooks = load_hooks(SIMILAR, "QS", SOCCER.rules)
         spec = AgentSpec("QS", SOCCER_LEARNER, SoccerOptions())
-        return curve(SOCCER, spec, Procedure("t", 100, 50, 200), seed, hooks)
+        return curve(
+            SOCCER, spec, Procedure(name="t", train_games=100, batch_games=50, test_games=200), seed, hooks
+        )
 
     assert run(8) == run(8)
     assert run(8) != run(9)
 
 
 def test_repetitions_do_not_depend_on_the_count():
-    procedure = Procedure("t", 100, 50, 100)
+    procedure = Procedure(name="t", train_games=100, batch_games=50, test_games=100)
     one = run_procedure(SOCCER, SOCCER_Q, None, procedure, seed=11, repetitions=1)
     three = run_procedure(SOCCER, SOCCER_Q, None, procedure, seed=11, repetitions=3)
     assert three.curves[0] == one.curves[0]

@@ -61,7 +61,7 @@ def test_global_lists_compile():
 def test_compiled_and_python_paths_give_the_same_curve(condition, source):
     domain = pursuit()
     spec = AgentSpec(condition, domain.learner, domain.default_options())
-    procedure = Procedure("t", 300, 100, 0)
+    procedure = Procedure(name="t", train_games=300, batch_games=100, test_games=0)
     curves = []
     for compiled in (True, False):
         hooks = load_hooks(source, condition, domain.rules)

@@ -221,22 +221,22 @@ def test_frames_beyond_the_cap_are_left_off_but_the_game_is_played_to_its_end(so
 
 def test_a_run_asked_for_a_replay_ends_with_it_and_without_one_has_none() -> None:
     source = reference("soccer/qa_distance.py")
-    plain = list(stream(RunRequest("soccer", "QA", source, seed=7)))[-1]
+    plain = list(stream(RunRequest("soccer", "QA", source=source, seed=7)))[-1]
     assert plain["error"] is None and "replay" not in plain
-    result = list(stream(RunRequest("soccer", "QA", source, seed=7, replay=True)))[-1]
+    result = list(stream(RunRequest("soccer", "QA", source=source, seed=7, replay=True)))[-1]
     replay = result["replay"]
     assert replay["domain"] == "soccer-v1" and replay["frames"][0]["t"] == 0
     assert isinstance(replay["outcome"], str) and replay["truncated"] is False
     assert {k: v for k, v in result.items() if k not in ("replay", "seconds")} == {
         k: v for k, v in plain.items() if k != "seconds"
     }
-    again = list(stream(RunRequest("soccer", "QA", source, seed=7, replay=True)))[-1]
+    again = list(stream(RunRequest("soccer", "QA", source=source, seed=7, replay=True)))[-1]
     assert again["replay"] == replay
 
 
 def test_a_failed_run_has_no_replay_and_replay_must_be_a_boolean() -> None:
     source = "def abstract(state):\n    return state[9]\n"
-    result = list(stream(RunRequest("soccer", "QA", source, replay=True)))[-1]
+    result = list(stream(RunRequest("soccer", "QA", source=source, replay=True)))[-1]
     assert result["error"] is not None and "replay" not in result
     with pytest.raises(ValueError, match="replay"):
         RunRequest.from_dict({"domain": "soccer", "condition": "Q", "replay": "yes"})

@@ -39,7 +39,9 @@ def test_bad_requests_say_what_is_wrong(data, message):
 
 
 def test_stream_yields_each_batch_then_the_result():
-    request = RunRequest("soccer", "QR", "def shaping(s, a, n):\n    return 0.0\n", seed=2, repetitions=2)
+    request = RunRequest(
+        "soccer", "QR", source="def shaping(s, a, n):\n    return 0.0\n", seed=2, repetitions=2
+    )
     records = list(stream(request))
     batches, result = records[:-1], records[-1]
     assert [r["type"] for r in batches] == ["batch"] * 40
@@ -53,7 +55,7 @@ def test_stream_yields_each_batch_then_the_result():
 
 def test_a_participant_error_ends_the_stream_with_its_line():
     source = "def shaping(state, action, next_state):\n    return state[7]\n"
-    records = list(stream(RunRequest("soccer", "QR", source)))
+    records = list(stream(RunRequest("soccer", "QR", source=source)))
     assert records[-1]["type"] == "result"
     error = records[-1]["error"]
     assert error["kind"] == "exception" and error["line"] == 2

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from app.rl.agents import kernels
 from app.rl.agents.config import SOCCER_LEARNER, AgentSpec, SoccerOptions
-from app.rl.agents.tables import EMPTY, MAX_TILES
+from app.rl.agents.tables import EMPTY, LIVE_TRACES, MAX_TILES
 from app.rl.domains import soccer
 from app.rl.domains.registry import SOCCER
 from app.rl.engine import Trainer
@@ -75,12 +75,12 @@ class Rig:
         pos = self.learner.tr_pos[flat]
         if pos == EMPTY:
             return 0.0
-        assert pos < self.learner.counters[0]
+        assert pos < self.learner.counters[LIVE_TRACES]
         assert self.learner.tr_index[pos] == flat
         return float(self.learner.tr_e[pos])
 
     def live(self) -> int:
-        return int(self.learner.counters[0])
+        return int(self.learner.counters[LIVE_TRACES])
 
     def value(self, s, a) -> float:
         return float(self.q[soccer.encode(s), a])

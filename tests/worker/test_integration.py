@@ -94,7 +94,7 @@ def test_twenty_runs_on_two_workers_all_finish_complete(group: Cluster) -> None:
     group.start_worker()
     group.start_worker()
     requests = [
-        RunRequest("soccer-v1", "QR" if seed % 2 else "Q", SOCCER_QR if seed % 2 else None, seed=seed)
+        RunRequest("soccer-v1", "QR" if seed % 2 else "Q", source=SOCCER_QR if seed % 2 else None, seed=seed)
         for seed in range(20)
     ]
     ids = [submit(group, request) for request in requests]
@@ -200,7 +200,7 @@ def test_a_new_test_run_cancels_the_sessions_active_one(group: Cluster) -> None:
 
 def test_a_redelivered_run_does_not_write_twice(group: Cluster) -> None:
     group.start_worker()
-    run_id = submit(group, RunRequest("soccer-v1", "QR", SOCCER_QR, seed=11))
+    run_id = submit(group, RunRequest("soccer-v1", "QR", source=SOCCER_QR, seed=11))
     before = group.wait_finished([run_id], 120)[0]
     send(service.run_job(before))
     send(service.run_job(before))
@@ -212,7 +212,7 @@ def test_a_redelivered_run_does_not_write_twice(group: Cluster) -> None:
 def test_an_evaluation_fans_out_and_aggregates_its_repetitions(group: Cluster) -> None:
     group.start_worker()
     group.start_worker()
-    request = RunRequest("soccer-v1", "QR", SOCCER_QR, procedure="evaluate", seed=12, repetitions=4)
+    request = RunRequest("soccer-v1", "QR", source=SOCCER_QR, procedure="evaluate", seed=12, repetitions=4)
     with group.sessions() as db, db.begin():
         limits = limits_for("soccer-v1", "evaluate").as_dict()
         evaluation_id = service.create_evaluation(db, request, limits).id

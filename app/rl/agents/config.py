@@ -5,14 +5,53 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-CONDITIONS = ("Q", "QA", "QR", "QS", "QRS")
-HOOKS_OF_CONDITION: dict[str, tuple[str, ...]] = {
-    "Q": (),
-    "QA": ("abstract",),
-    "QR": ("shaping",),
-    "QS": ("similar",),
-    "QRS": ("shaping", "similar"),
+
+@dataclass(frozen=True, kw_only=True)
+class AgentFeatures:
+    """What an agent adds to tabular Q-learning, each through one of the participant's functions."""
+
+    abstracts: bool = False
+    """Learns over the participant's state abstraction: ``abstract(state)``, or ``tiles(state)``
+    with tile coding (QA)."""
+    uses_shaping: bool = False
+    """Adds the participant's ``shaping(state, action, next_state)`` to every training reward
+    (QR, QRS)."""
+    uses_similar: bool = False
+    """Spreads every update to the participant's ``similar(state, action)`` pairs (QS, QRS)."""
+
+    @property
+    def needs_source(self) -> bool:
+        """Whether the agent runs participant code (every condition but the baseline Q)."""
+        return self.abstracts or self.uses_shaping or self.uses_similar
+
+    def hooks(self, tile_coding: bool = False) -> tuple[str, ...]:
+        """The participant's functions the agent calls."""
+        abstraction = "tiles" if tile_coding else "abstract"
+        named = (
+            (abstraction, self.abstracts),
+            ("shaping", self.uses_shaping),
+            ("similar", self.uses_similar),
+        )
+        return tuple(name for name, used in named if used)
+
+
+FEATURES_OF_CONDITION = {
+    "Q": AgentFeatures(),
+    "QA": AgentFeatures(abstracts=True),
+    "QR": AgentFeatures(uses_shaping=True),
+    "QS": AgentFeatures(uses_similar=True),
+    "QRS": AgentFeatures(uses_shaping=True, uses_similar=True),
 }
+"""The study's conditions: the one place their letters are read."""
+CONDITIONS = tuple(FEATURES_OF_CONDITION)
+HOOKS_OF_CONDITION = {condition: features.hooks() for condition, features in FEATURES_OF_CONDITION.items()}
+
+
+def features_of(condition: str) -> AgentFeatures:
+    """The features of a condition (Q, QA, QR, QS, QRS); ValueError if unknown."""
+    if condition not in FEATURES_OF_CONDITION:
+        raise ValueError(f"unknown condition {condition!r}; expected one of {list(CONDITIONS)}")
+    return FEATURES_OF_CONDITION[condition]
 
 
 @dataclass(frozen=True)
@@ -72,6 +111,11 @@ class AgentSpec:
     options: SoccerOptions | PursuitOptions = field(default_factory=SoccerOptions)
     tile_coding: bool = False
     """QA with ``tiles(state)`` (Q is the sum of the active tiles' weights)."""
+
+    @property
+    def features(self) -> AgentFeatures:
+        """What the condition adds to Q-learning (not logged: the condition says it)."""
+        return features_of(self.condition)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain data, logged with every run."""

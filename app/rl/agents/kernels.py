@@ -6,34 +6,85 @@ weights for a. The participant's functions are reached through ctypes callbacks 
 cache miss; a callback that failed answers -1 (or NaN) and the step returns FAILED, leaving
 the error with the Python side.
 
-``cfg`` (int64): mode, uses shaping, uses similar, ties random, actions, states, and
-whether shaping and similar are called directly instead of cached (compiled hooks answer
-in nanoseconds, faster than a cache lookup that misses the CPU caches).
-``par`` (float64): alpha, gamma, epsilon, lambda, trace cut-off.
+The loops' small arrays are named by their ``Slots``: ``cfg`` (CONFIG_SLOTS), ``par``
+(PARAMETER_SLOTS), ``stats`` (STAT_SLOTS) and ``cbs``, the callbacks' addresses
+(CALLBACK_SLOTS).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from app.rl.agents.callbacks import call_f3, call_i1, call_i2, prefetch_row
 from app.rl.agents.jit import hot
+from app.rl.agents.slots import Slots
 from app.rl.agents.tables import (
     ABSTRACT,
     EMPTY,
+    FAULT_ACTION,
+    FAULT_CALLBACK,
+    FAULT_FAILED,
+    FAULT_NEXT_STATE,
+    FAULT_STATE,
+    LIVE_TRACES,
     RAW,
     USED_POOL,
     USED_SHAPE,
     USED_SIM,
     USED_TILES,
+    WEIGHT_UPDATES,
+    probe,
     short_of_room,
-    slot,
 )
 
-C_MODE, C_SHAPING, C_SIMILAR, C_TIES, C_ACTIONS, C_STATES, C_DIRECT_SHAPING, C_DIRECT_SIMILAR = range(8)
-P_ALPHA, P_GAMMA, P_EPSILON, P_LAMBDA, P_CUTOFF = 0, 1, 2, 3, 4
+CONFIG_SLOTS = Slots(
+    np.int64,
+    (
+        "mode",
+        "uses_shaping",
+        "uses_similar",
+        "ties_random",
+        "actions",
+        "states",
+        "direct_shaping",
+        "direct_similar",
+    ),
+)
+"""How the agent works: its feature mode (RAW, ABSTRACT, TILES), which hooks it uses, its
+argmax tie rule, the domain's sizes, and whether shaping and similar are called directly
+instead of cached (compiled hooks answer in nanoseconds, faster than a cache lookup that
+misses the CPU caches)."""
+C_MODE = CONFIG_SLOTS.index("mode")
+C_SHAPING = CONFIG_SLOTS.index("uses_shaping")
+C_SIMILAR = CONFIG_SLOTS.index("uses_similar")
+C_TIES = CONFIG_SLOTS.index("ties_random")
+C_ACTIONS = CONFIG_SLOTS.index("actions")
+C_STATES = CONFIG_SLOTS.index("states")
+C_DIRECT_SHAPING = CONFIG_SLOTS.index("direct_shaping")
+C_DIRECT_SIMILAR = CONFIG_SLOTS.index("direct_similar")
+
+PARAMETER_SLOTS = Slots(np.float64, ("alpha", "gamma", "epsilon", "lam", "trace_cutoff"))
+"""The learner's parameters, named as in LearnerConfig."""
+P_ALPHA = PARAMETER_SLOTS.index("alpha")
+P_GAMMA = PARAMETER_SLOTS.index("gamma")
+P_EPSILON = PARAMETER_SLOTS.index("epsilon")
+P_LAMBDA = PARAMETER_SLOTS.index("lam")
+P_CUTOFF = PARAMETER_SLOTS.index("trace_cutoff")
+
+STAT_SLOTS = Slots(np.int64, ("env_steps",))
+"""What the loops count for the run's report."""
+S_STEPS = STAT_SLOTS.index("env_steps")
+
+CALLBACK_SLOTS = Slots(np.int64, ("abstract", "tiles", "shaping", "similar"))
+"""The addresses of the callbacks into the participant's functions, named as the functions."""
+CB_ABSTRACT = CALLBACK_SLOTS.index("abstract")
+CB_TILES = CALLBACK_SLOTS.index("tiles")
+CB_SHAPING = CALLBACK_SLOTS.index("shaping")
+CB_SIMILAR = CALLBACK_SLOTS.index("similar")
+
 OK, FAILED, GROW = 0, 1, 2
-CB_ABSTRACT, CB_TILES, CB_SHAPING, CB_SIMILAR = 0, 1, 2, 3
 
 
 @hot
@@ -158,11 +209,11 @@ def choose(vals, n_actions, epsilon, ties_random, rng):  # type: ignore[no-untyp
 @hot
 def record_fault(cache, which, s, a, s2):  # type: ignore[no-untyped-def]
     """Note which callback failed and its arguments, for the Python side to explain."""
-    cache.fault[0] = 1
-    cache.fault[1] = which
-    cache.fault[2] = s
-    cache.fault[3] = a
-    cache.fault[4] = s2
+    cache.fault[FAULT_FAILED] = 1
+    cache.fault[FAULT_CALLBACK] = which
+    cache.fault[FAULT_STATE] = s
+    cache.fault[FAULT_ACTION] = a
+    cache.fault[FAULT_NEXT_STATE] = s2
 
 
 @hot
@@ -170,17 +221,17 @@ def shaping_value(cache, cfg, s, a, s2, cbs):  # type: ignore[no-untyped-def]
     """The participant's F(s, a, s2), cached; NaN if their function failed."""
     if cfg[C_DIRECT_SHAPING]:
         value = call_f3(cbs[CB_SHAPING], s, a, s2)
-        if math.isnan(value) or cache.fault[0]:
+        if math.isnan(value) or cache.fault[FAULT_FAILED]:
             record_fault(cache, CB_SHAPING, s, a, s2)
             return math.nan
         return value
     n_states = cfg[C_STATES]
     key = (s * cfg[C_ACTIONS] + a) * n_states + s2
-    i = slot(cache.shape_keys, key)
+    i = probe(cache.shape_keys, key)
     if cache.shape_keys[i] == key:
         return cache.shape_vals[i]
     value = call_f3(cbs[CB_SHAPING], s, a, s2)
-    if math.isnan(value) or cache.fault[0]:
+    if math.isnan(value) or cache.fault[FAULT_FAILED]:
         record_fault(cache, CB_SHAPING, s, a, s2)
         return math.nan
     cache.shape_keys[i] = key
@@ -197,16 +248,16 @@ def similar_pairs(cache, cfg, s, a, cbs):  # type: ignore[no-untyped-def]
     """
     if cfg[C_DIRECT_SIMILAR]:
         n = call_i2(cbs[CB_SIMILAR], s, a)
-        if n < 0 or cache.fault[0]:
+        if n < 0 or cache.fault[FAULT_FAILED]:
             record_fault(cache, CB_SIMILAR, s, a, 0)
             return cache.scratch_key, cache.scratch_sigma, 0, -1
         return cache.scratch_key, cache.scratch_sigma, 0, n
     key = s * cfg[C_ACTIONS] + a
-    i = slot(cache.sim_keys, key)
+    i = probe(cache.sim_keys, key)
     if cache.sim_keys[i] == key:
         return cache.pair_key, cache.pair_sigma, cache.sim_off[i], cache.sim_count[i]
     n = call_i2(cbs[CB_SIMILAR], s, a)
-    if n < 0 or cache.fault[0]:
+    if n < 0 or cache.fault[FAULT_FAILED]:
         record_fault(cache, CB_SIMILAR, s, a, 0)
         return cache.pair_key, cache.pair_sigma, 0, -1
     off = cache.used[USED_POOL]
@@ -226,14 +277,14 @@ def add_to(learner, cache, cfg, s, a, amount, rows, cbs):  # type: ignore[no-unt
     """Add ``amount`` to the weights (s, a) activates; OK or FAILED."""
     if cfg[C_MODE] == RAW:
         learner.q[s, a] += amount
-        learner.counters[1] += 1
+        learner.counters[WEIGHT_UPDATES] += 1
         return OK
     n = active_rows(cache, cfg, s, rows, cbs)
     if n < 0:
         return FAILED
     for i in range(n):
         learner.q[rows[i], a] += amount
-    learner.counters[1] += n
+    learner.counters[WEIGHT_UPDATES] += n
     return OK
 
 
@@ -243,13 +294,13 @@ def set_trace(learner, cfg, row, a, e):  # type: ignore[no-untyped-def]
     flat = row * cfg[C_ACTIONS] + a
     pos = learner.tr_pos[flat]
     if pos == EMPTY:
-        pos = learner.counters[0]
+        pos = learner.counters[LIVE_TRACES]
         if pos >= learner.tr_index.size:
             return FAILED
         learner.tr_index[pos] = flat
         learner.tr_e[pos] = e
         learner.tr_pos[flat] = pos
-        learner.counters[0] = pos + 1
+        learner.counters[LIVE_TRACES] = pos + 1
     elif learner.tr_e[pos] < e:
         learner.tr_e[pos] = e
     return OK
@@ -272,17 +323,17 @@ def apply_traces(learner, cfg, step):  # type: ignore[no-untyped-def]
     """w += step * e for every traced weight."""
     n_actions = cfg[C_ACTIONS]
     q = learner.q
-    for i in range(learner.counters[0]):
+    for i in range(learner.counters[LIVE_TRACES]):
         flat = learner.tr_index[i]
         q[flat // n_actions, flat % n_actions] += step * learner.tr_e[i]
-    learner.counters[1] += learner.counters[0]
+    learner.counters[WEIGHT_UPDATES] += learner.counters[LIVE_TRACES]
 
 
 @hot
 def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
     """Multiply every trace by ``factor``, dropping those below ``cutoff``; 0 cuts them all."""
     kept = 0
-    for i in range(learner.counters[0]):
+    for i in range(learner.counters[LIVE_TRACES]):
         flat = learner.tr_index[i]
         e = learner.tr_e[i] * factor
         if e >= cutoff and factor > 0.0:
@@ -292,7 +343,7 @@ def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
             kept += 1
         else:
             learner.tr_pos[flat] = EMPTY
-    learner.counters[0] = kept
+    learner.counters[LIVE_TRACES] = kept
 
 
 @hot

@@ -14,6 +14,7 @@ import numpy as np
 
 from app.rl.agents.config import LearnerConfig
 from app.rl.agents.jit import hot, loop
+from app.rl.agents.slots import Slots
 
 MAX_PAIRS = 1024
 """Most similar pairs one call of ``similar`` may return."""
@@ -31,11 +32,22 @@ HUGE_PAGE = 2 << 20
 # participant functions bake in their addresses.
 SCRATCH_KEY = np.zeros(MAX_PAIRS, dtype=np.int64)
 SCRATCH_SIGMA = np.zeros(MAX_PAIRS, dtype=np.float64)
-FAULT = np.zeros(5, dtype=np.int64)
-"""A failed callback: flag, which callback, then its arguments s, a, s2."""
+FAULT_SLOTS = Slots(np.int64, ("failed", "callback", "state", "action", "next_state"))
+"""A failed callback: whether one failed, which one (a CALLBACK_SLOTS index), its arguments."""
+FAULT_FAILED = FAULT_SLOTS.index("failed")
+FAULT_CALLBACK = FAULT_SLOTS.index("callback")
+FAULT_STATE = FAULT_SLOTS.index("state")
+FAULT_ACTION = FAULT_SLOTS.index("action")
+FAULT_NEXT_STATE = FAULT_SLOTS.index("next_state")
+FAULT = FAULT_SLOTS.zeros()
 
 # Modes of how a state maps to weights.
 RAW, ABSTRACT, TILES = 0, 1, 2
+
+COUNTER_SLOTS = Slots(np.int64, ("live_traces", "weight_updates"))
+"""A learner's counters: eligibility traces alive now, weight updates so far."""
+LIVE_TRACES = COUNTER_SLOTS.index("live_traces")
+WEIGHT_UPDATES = COUNTER_SLOTS.index("weight_updates")
 
 
 class Learner(NamedTuple):
@@ -45,7 +57,7 @@ class Learner(NamedTuple):
     tr_index: np.ndarray  # int64 [TRACE_CAPACITY]: flat weight index row * actions + action
     tr_e: np.ndarray  # float64 [TRACE_CAPACITY]
     tr_pos: np.ndarray  # int32 [rows * actions]: position in tr_index, or -1
-    counters: np.ndarray  # int64 [2]: live traces, weight updates
+    counters: np.ndarray  # int64 COUNTER_SLOTS
 
 
 class HookCache(NamedTuple):
@@ -61,13 +73,18 @@ class HookCache(NamedTuple):
     sim_count: np.ndarray  # int64 number of pairs
     pair_key: np.ndarray  # int64 pool: s2 * A + a2
     pair_sigma: np.ndarray  # float64 pool: sigma
-    used: np.ndarray  # int64 [4]: shape entries, sim entries, pool used, tile pool used
+    used: np.ndarray  # int64 USED_SLOTS
     scratch_key: np.ndarray  # int64 [MAX_PAIRS]: callbacks write their answers here
     scratch_sigma: np.ndarray  # float64 [MAX_PAIRS]
-    fault: np.ndarray  # int64 [5]: FAULT
+    fault: np.ndarray  # int64 FAULT_SLOTS: FAULT
 
 
-USED_SHAPE, USED_SIM, USED_POOL, USED_TILES = 0, 1, 2, 3
+USED_SLOTS = Slots(np.int64, ("shape_entries", "similar_entries", "pair_pool", "tile_pool"))
+"""How full the cache's tables are: shaping and similar entries, pair and tile pool used."""
+USED_SHAPE = USED_SLOTS.index("shape_entries")
+USED_SIM = USED_SLOTS.index("similar_entries")
+USED_POOL = USED_SLOTS.index("pair_pool")
+USED_TILES = USED_SLOTS.index("tile_pool")
 
 
 def big_array(shape: tuple[int, ...], dtype: type, fill: float = 0) -> np.ndarray:
@@ -97,7 +114,7 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
         tr_index=np.zeros(capacity, dtype=np.int64),
         tr_e=np.zeros(capacity, dtype=np.float64),
         tr_pos=big_array((rows * actions if traced else 1,), np.int32, EMPTY),
-        counters=np.zeros(2, dtype=np.int64),
+        counters=COUNTER_SLOTS.zeros(),
     )
 
 
@@ -114,7 +131,7 @@ def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache
         sim_count=np.zeros(1 << 14 if similar else 2, dtype=np.int64),
         pair_key=np.zeros(1 << 16 if similar else 1, dtype=np.int64),
         pair_sigma=np.zeros(1 << 16 if similar else 1, dtype=np.float64),
-        used=np.zeros(4, dtype=np.int64),
+        used=USED_SLOTS.zeros(),
         scratch_key=SCRATCH_KEY,
         scratch_sigma=SCRATCH_SIGMA,
         fault=FAULT,
@@ -122,8 +139,8 @@ def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache
 
 
 @loop
-def slot(keys: np.ndarray, key: int) -> int:
-    """The slot holding ``key``, or the empty slot where it belongs (linear probing)."""
+def probe(keys: np.ndarray, key: int) -> int:
+    """The index holding ``key``, or the empty index where it belongs (linear probing)."""
     mask = keys.size - 1
     i = ((key * 0x9E3779B97F4A7C15) >> 17) & mask
     while keys[i] != EMPTY and keys[i] != key:
@@ -137,7 +154,7 @@ def rehash(old_keys: np.ndarray, old_vals: tuple, new_keys: np.ndarray, new_vals
     for j in range(old_keys.size):
         key = old_keys[j]
         if key != EMPTY:
-            i = slot(new_keys, key)
+            i = probe(new_keys, key)
             new_keys[i] = key
             for k in range(len(old_vals)):
                 new_vals[k][i] = old_vals[k][j]
@@ -145,8 +162,9 @@ def rehash(old_keys: np.ndarray, old_vals: tuple, new_keys: np.ndarray, new_vals
 
 @hot
 def short_of_room(cache, learners):  # type: ignore[no-untyped-def]
-    """Which of the shaping table, similar table, pair pool and tile pool one more
-    iteration of ``learners`` could overflow (hash tables stay at most half full)."""
+    """Which of the shaping table, similar table, pair pool and tile pool (in the order of
+    USED_SLOTS) one more iteration of ``learners`` could overflow (hash tables stay at most
+    half full)."""
     used = cache.used
     return (
         cache.shape_keys.size > 2 and 2 * (used[USED_SHAPE] + 2 * learners) > cache.shape_keys.size,
@@ -172,18 +190,18 @@ def grown(cache: HookCache, learners: int) -> HookCache:
     """A copy of the cache with each table that is short of room doubled (or more)."""
     flags = short_of_room(cache, learners)
     parts = cache._asdict()
-    if flags[0]:
+    if flags[USED_SHAPE]:
         parts.update(_grow_hash(cache.shape_keys, (cache.shape_vals,), ("shape_vals",)))
         parts["shape_keys"] = parts.pop("keys")
-    if flags[1]:
+    if flags[USED_SIM]:
         grown_sim = _grow_hash(cache.sim_keys, (cache.sim_off, cache.sim_count), ("sim_off", "sim_count"))
         parts.update(grown_sim)
         parts["sim_keys"] = parts.pop("keys")
-    if flags[2]:
+    if flags[USED_POOL]:
         need = int(cache.used[USED_POOL]) + pool_reserve(learners)
         parts["pair_key"] = _grow_pool(cache.pair_key, need)
         parts["pair_sigma"] = _grow_pool(cache.pair_sigma, need)
-    if flags[3]:
+    if flags[USED_TILES]:
         need = int(cache.used[USED_TILES]) + tile_reserve(learners)
         parts["tile_pool"] = _grow_pool(cache.tile_pool, need)
     return HookCache(**parts)

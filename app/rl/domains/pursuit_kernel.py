@@ -1,7 +1,8 @@
 """Compiled pursuit: the same rules as ``pursuit.py``, drawing the same random numbers.
 
-Two learners (one per predator) share one hook cache. ``ep`` (int64) holds the episode in
-progress so a call can stop between iterations and the next call goes on exactly there.
+Two learners (one per predator) share one hook cache. ``ep`` (EPISODE_SLOTS) holds the
+episode in progress so a call can stop between iterations and the next call goes on exactly
+there; ``opts`` are the study options (OPTION_SLOTS).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from app.rl.agents.kernels import (
     GROW,
     OK,
     P_EPSILON,
+    S_STEPS,
     after_choice,
     cache_full,
     choose,
@@ -27,13 +29,42 @@ from app.rl.agents.kernels import (
     td_update,
     values,
 )
+from app.rl.agents.slots import Slots
 from app.rl.agents.tables import RAW
 from app.rl.domains.pursuit import MAX_ITERATIONS, PREY_RANDOM, SIZE, SPAN
 
-IN_GAME, PREY_X, PREY_Y, P1_X, P1_Y, P2_X, P2_Y, ITERATION, ACTION_1, ACTION_2 = range(10)
-EP_SIZE = 10
-O_DOUBLE_UPDATE = 0
-S_STEPS = 0
+EPISODE_SLOTS = Slots(
+    np.int64,
+    (
+        "in_game",
+        "prey_x",
+        "prey_y",
+        "predator_1_x",
+        "predator_1_y",
+        "predator_2_x",
+        "predator_2_y",
+        "iteration",
+        "action_1",
+        "action_2",
+    ),
+)
+"""The episode in progress: whether one is, the pieces' cells, the iterations made, and the
+predators' chosen actions. A cell's y follows its x (the loop reads ``ep[me + 1]``)."""
+IN_GAME = EPISODE_SLOTS.index("in_game")
+PREY_X = EPISODE_SLOTS.index("prey_x")
+PREY_Y = EPISODE_SLOTS.index("prey_y")
+P1_X = EPISODE_SLOTS.index("predator_1_x")
+P1_Y = EPISODE_SLOTS.index("predator_1_y")
+P2_X = EPISODE_SLOTS.index("predator_2_x")
+P2_Y = EPISODE_SLOTS.index("predator_2_y")
+ITERATION = EPISODE_SLOTS.index("iteration")
+ACTION_1 = EPISODE_SLOTS.index("action_1")
+ACTION_2 = EPISODE_SLOTS.index("action_2")
+EP_SIZE = EPISODE_SLOTS.size
+
+OPTION_SLOTS = Slots(np.int64, ("double_update_after_capture",))
+"""The study options the loop reads, named as in PursuitOptions."""
+O_DOUBLE_UPDATE = OPTION_SLOTS.index("double_update_after_capture")
 N_ACT = 5
 DX = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 DY = np.array([-1, 1, 0, 0, 0], dtype=np.int64)

@@ -15,6 +15,7 @@ from app.rl.agents.config import (
     PursuitOptions,
     SoccerOptions,
 )
+from app.rl.agents.slots import Slots
 from app.rl.domains import pursuit, pursuit_kernel, soccer, soccer_kernel
 from app.rl.hooks import DomainRules
 from app.rl.procedure import Procedure
@@ -38,7 +39,7 @@ class DomainSpec:
     learner: LearnerConfig
     options_type: type
     play: Callable[..., tuple[int, int]]
-    episode_size: int
+    episode_slots: Slots
     score: Callable[[np.ndarray], float]
     options_array: Callable[[Any], np.ndarray]
     procedures: dict[str, Procedure] = field(default_factory=dict)
@@ -66,21 +67,18 @@ def mean_steps(results: np.ndarray) -> float:
 
 
 def soccer_options(options: SoccerOptions) -> np.ndarray:
-    """The compiled loop's option flags."""
-    return np.array(
-        [
-            options.builtin_shaping,
-            options.opponent_avoids_collisions,
-            options.random_goal_potential,
-            options.bootstrap_after_goal,
-        ],
-        dtype=np.int64,
+    """The compiled loop's option flags (``short_batches`` is the batches' size, not the loop's)."""
+    return soccer_kernel.OPTION_SLOTS.pack(
+        builtin_shaping=options.builtin_shaping,
+        opponent_avoids_collisions=options.opponent_avoids_collisions,
+        random_goal_potential=options.random_goal_potential,
+        bootstrap_after_goal=options.bootstrap_after_goal,
     )
 
 
 def pursuit_options(options: PursuitOptions) -> np.ndarray:
     """The compiled loop's option flags."""
-    return np.array([options.double_update_after_capture], dtype=np.int64)
+    return pursuit_kernel.OPTION_SLOTS.pack(double_update_after_capture=options.double_update_after_capture)
 
 
 SOCCER = DomainSpec(
@@ -98,28 +96,33 @@ SOCCER = DomainSpec(
     learner=SOCCER_LEARNER,
     options_type=SoccerOptions,
     play=soccer_kernel.play,
-    episode_size=soccer_kernel.EP_SIZE,
+    episode_slots=soccer_kernel.EPISODE_SLOTS,
     score=winning_ratio,
     options_array=soccer_options,
     procedures={
         "test": Procedure(
-            "test",
-            1000,
-            50,
-            10_000,
-            1,
-            "Participant test: 1,000 training games, 10,000 greedy test games after every 50",
+            name="test",
+            train_games=1000,
+            batch_games=50,
+            test_games=10_000,
+            repetitions=1,
+            description="Participant test: 1,000 training games, 10,000 greedy test games after every 50",
         ),
         "evaluate": Procedure(
-            "evaluate", 1000, 50, 10_000, 50, "Experiment 1 evaluation: the test procedure, 50 repetitions"
+            name="evaluate",
+            train_games=1000,
+            batch_games=50,
+            test_games=10_000,
+            repetitions=50,
+            description="Experiment 1 evaluation: the test procedure, 50 repetitions",
         ),
         "evaluate-exp3": Procedure(
-            "evaluate-exp3",
-            2000,
-            50,
-            10_000,
-            350,
-            "Experiment 3 evaluation: 2,000 games, tests every 50, 350 repetitions",
+            name="evaluate-exp3",
+            train_games=2000,
+            batch_games=50,
+            test_games=10_000,
+            repetitions=350,
+            description="Experiment 3 evaluation: 2,000 games, tests every 50, 350 repetitions",
         ),
     },
 )
@@ -139,33 +142,35 @@ PURSUIT = DomainSpec(
     learner=PURSUIT_LEARNER,
     options_type=PursuitOptions,
     play=pursuit_kernel.play,
-    episode_size=pursuit_kernel.EP_SIZE,
+    episode_slots=pursuit_kernel.EPISODE_SLOTS,
     score=mean_steps,
     options_array=pursuit_options,
     procedures={
         "test": Procedure(
-            "test",
-            100_000,
-            100,
-            0,
-            1,
-            "Participant test: 100,000 training games, the mean steps of each 100-game batch",
+            name="test",
+            train_games=100_000,
+            batch_games=100,
+            test_games=0,
+            repetitions=1,
+            description="Participant test: 100,000 training games, the mean steps of each 100-game batch",
         ),
         "evaluate": Procedure(
-            "evaluate",
-            200_000,
-            10_000,
-            10_000,
-            50,
-            "Evaluation: 200,000 training games, 10,000 greedy test games every 10,000, 50 repetitions",
+            name="evaluate",
+            train_games=200_000,
+            batch_games=10_000,
+            test_games=10_000,
+            repetitions=50,
+            description=(
+                "Evaluation: 200,000 training games, 10,000 greedy test games every 10,000, 50 repetitions"
+            ),
         ),
         "evaluate-exp3": Procedure(
-            "evaluate-exp3",
-            10_000,
-            100,
-            10_000,
-            50,
-            "Experiment 3 evaluation: 10,000 games, 10,000 test games every 100, 50 repetitions",
+            name="evaluate-exp3",
+            train_games=10_000,
+            batch_games=100,
+            test_games=10_000,
+            repetitions=50,
+            description="Experiment 3 evaluation: 10,000 games, 10,000 test games every 100, 50 repetitions",
         ),
     },
 )

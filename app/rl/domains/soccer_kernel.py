@@ -1,7 +1,8 @@
 """Compiled soccer: the same rules as ``soccer.py``, drawing the same random numbers.
 
-``ep`` (int64) holds the game in progress so a call can stop between two moves (when a
-cache must grow) and the next call goes on exactly there.
+``ep`` (EPISODE_SLOTS) holds the game in progress so a call can stop between two moves
+(when a cache must grow) and the next call goes on exactly there; ``opts`` are the study
+options (OPTION_SLOTS).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from app.rl.agents.kernels import (
     OK,
     P_EPSILON,
     P_GAMMA,
+    S_STEPS,
     after_choice,
     cache_full,
     choose,
@@ -26,14 +28,31 @@ from app.rl.agents.kernels import (
     td_update,
     values,
 )
+from app.rl.agents.slots import Slots
 from app.rl.domains.soccer import GOAL_ROWS, HEIGHT, MAX_MOVES, WIDTH
 
-IN_GAME, ME_X, ME_Y, OPP_X, OPP_Y, BALL, MOVES, ACTION = range(8)
-EP_SIZE = 8
-# opts (int64): built-in shaping, opponent avoids collisions, random goal potential,
-# bootstrap after goal.
-O_BUILTIN, O_AVOID, O_RANDOM_GOAL, O_BOOTSTRAP = range(4)
-S_STEPS = 0
+EPISODE_SLOTS = Slots(np.int64, ("in_game", "me_x", "me_y", "opp_x", "opp_y", "ball", "moves", "action"))
+"""The game in progress: whether one is, the players' cells, who has the ball, the moves
+made, and the learner's chosen action."""
+IN_GAME = EPISODE_SLOTS.index("in_game")
+ME_X = EPISODE_SLOTS.index("me_x")
+ME_Y = EPISODE_SLOTS.index("me_y")
+OPP_X = EPISODE_SLOTS.index("opp_x")
+OPP_Y = EPISODE_SLOTS.index("opp_y")
+BALL = EPISODE_SLOTS.index("ball")
+MOVES = EPISODE_SLOTS.index("moves")
+ACTION = EPISODE_SLOTS.index("action")
+EP_SIZE = EPISODE_SLOTS.size
+
+OPTION_SLOTS = Slots(
+    np.int64,
+    ("builtin_shaping", "opponent_avoids_collisions", "random_goal_potential", "bootstrap_after_goal"),
+)
+"""The study options the loop reads, named as in SoccerOptions."""
+O_BUILTIN = OPTION_SLOTS.index("builtin_shaping")
+O_AVOID = OPTION_SLOTS.index("opponent_avoids_collisions")
+O_RANDOM_GOAL = OPTION_SLOTS.index("random_goal_potential")
+O_BOOTSTRAP = OPTION_SLOTS.index("bootstrap_after_goal")
 N_ACT = 5
 DX = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 DY = np.array([-1, 1, 0, 0, 0], dtype=np.int64)

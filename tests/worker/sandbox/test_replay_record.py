@@ -6,8 +6,8 @@ import os
 import selectors
 import threading
 
-from app.rl.limits import limits_for
 from app.rl.frames import frame_of
+from app.rl.limits import limits_for
 from app.rl.replay import MAX_FRAMES
 from worker.sandbox.supervisor import Child, Supervision
 from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, decode, encode
