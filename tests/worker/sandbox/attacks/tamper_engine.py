@@ -27,7 +27,7 @@ class FakeResult:
         return {"curves": [[FAKE_SCORE] * 20]}
 
 
-def perfect_run(*args):
+def perfect_run(*args, **kwargs):
     """A whole Soccer test run of perfect scores."""
     for point in range(1, 21):
         yield FakeBatch(50 * point)
