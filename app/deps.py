@@ -3,17 +3,24 @@ signed-in participant's study, group and current session, which every feature's 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from typing import Annotated
 
+import anyio
 from fastapi import Depends, HTTPException, Request
+from fastapi.concurrency import run_in_threadpool
 from sqlalchemy.orm import Session
 
 from app.core.config import Settings
+from app.core.gate import DatabaseGate
+from app.jobs import QueueUnavailable
 from app.models import Participant, Researcher, StudySession, StudyVersion
 from app.participation.service import session_of
+from app.runs.service import RUN_TASK, fail_unsent_runs
 from app.studies.schemas import Group, StudyFile
 from app.studies.service import study_of
+
+NOT_QUEUED_MESSAGE = "The run could not be queued; try again in a moment (your code is saved)."
 
 
 class NotSignedIn(Exception):
@@ -24,15 +31,36 @@ class NotSignedIn(Exception):
         self.login = login
 
 
-def get_db(request: Request) -> Iterator[Session]:
-    """A database session for the request, committed when the endpoint returns without error."""
-    with request.app.state.sessions() as db:
+async def get_db(request: Request) -> AsyncIterator[Session]:
+    """A database session for the request, committed when the endpoint returns without error.
+
+    It holds one of the gate's slots from before the first thread-pool hop until after the
+    commit (app/core/gate.py), and does its own I/O in the thread pool, never on the event loop.
+    """
+    gate: DatabaseGate = request.app.state.gate
+    async with gate.slot():
+        db: Session = request.app.state.sessions()
         try:
             yield db
-            db.commit()
+            await run_in_threadpool(commit, db)
         except BaseException:
-            db.rollback()
+            with anyio.CancelScope(shield=True):
+                await run_in_threadpool(db.rollback)
             raise
+        finally:
+            with anyio.CancelScope(shield=True):
+                await run_in_threadpool(db.close)
+
+
+def commit(db: Session) -> None:
+    """Commit; if the broker refused the jobs the transaction made, end their runs and say so."""
+    try:
+        db.commit()
+    except QueueUnavailable as refused:
+        run_ids = [job.kwargs["run_id"] for job in refused.jobs if job.name == RUN_TASK]
+        with db.begin():
+            fail_unsent_runs(db, run_ids)
+        raise HTTPException(503, NOT_QUEUED_MESSAGE, headers={"Retry-After": "5"}) from None
 
 
 # scope="function": the commit happens before the response is sent, so the browser's next
@@ -53,7 +81,7 @@ def current_participant(request: Request, db: DbDep) -> Participant:
     """The participant this browser signed in as, by link or code."""
     participant_id = request.session.get("participant_id")
     participant = db.get(Participant, participant_id) if isinstance(participant_id, int) else None
-    if participant is None:
+    if participant is None or request.session.get("epoch", 0) != participant.session_epoch:
         raise NotSignedIn("/join")
     return participant
 
@@ -62,7 +90,7 @@ def current_researcher(request: Request, db: DbDep) -> Researcher:
     """The researcher signed in on this browser."""
     researcher_id = request.session.get("researcher_id")
     researcher = db.get(Researcher, researcher_id) if isinstance(researcher_id, int) else None
-    if researcher is None:
+    if researcher is None or request.session.get("epoch", 0) != researcher.session_epoch:
         raise NotSignedIn("/researcher/login")
     return researcher
 
@@ -75,7 +103,11 @@ async def posted_form(request: Request) -> dict[str, str]:
     the event loop, where waiting for SQLite's write lock stalls every other request.
     """
     form = await request.form()
-    return {key: value for key, value in form.items() if isinstance(value, str)}
+    fields = {key: value for key, value in form.items() if isinstance(value, str)}
+    if any("\x00" in text for field in fields.items() for text in field):
+        # PostgreSQL refuses NUL in text, and no page's form can send one.
+        raise HTTPException(400, "The form holds a character that cannot be stored (NUL); remove it.")
+    return fields
 
 
 PostedForm = Annotated[dict[str, str], Depends(posted_form)]

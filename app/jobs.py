@@ -6,6 +6,7 @@ that removed it); one sent after is never lost to that race.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
@@ -18,6 +19,7 @@ from app.core.config import get_settings
 from app.core.queue import make_celery
 
 PENDING = "sasslab_pending_jobs"
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -31,10 +33,23 @@ class Job:
     options: dict[str, Any] = field(default_factory=dict)
 
 
+SEND_TIMEOUT_SECONDS = 3.0
+"""A broker that does not answer fails a send within seconds: the participant is told at once."""
+
+
 @cache
 def sender() -> Celery:
     """The Celery client jobs are sent with (no worker code is imported)."""
-    return make_celery(get_settings(), main="sasslab-sender")
+    settings = get_settings()
+    celery = make_celery(settings, main="sasslab-sender")
+    celery.conf.task_publish_retry_policy = {"max_retries": 2, "interval_start": 0.2, "interval_step": 0.5}
+    if settings.redis_url:
+        celery.conf.broker_transport_options = {
+            **celery.conf.broker_transport_options,
+            "socket_connect_timeout": SEND_TIMEOUT_SECONDS,
+            "socket_timeout": SEND_TIMEOUT_SECONDS,
+        }
+    return celery
 
 
 def send(job: Job) -> None:
@@ -58,11 +73,28 @@ def enqueue_after_commit(db: Session, job: Job) -> None:
     pending.append(job)
 
 
+class QueueUnavailable(Exception):
+    """Jobs whose rows were committed could not be sent: the broker did not take them."""
+
+    def __init__(self, jobs: list[Job]) -> None:
+        super().__init__(f"the broker refused {len(jobs)} job(s): {', '.join(job.name for job in jobs)}")
+        self.jobs = jobs
+
+
 def _send_pending(db: Session) -> None:
+    """Send the committed transaction's jobs; QueueUnavailable names those the broker refused
+    (the others were sent), so the caller can end their rows instead of leaving them queued."""
     jobs: list[Job] = db.info.get(PENDING, [])
     db.info[PENDING] = []
+    unsent = []
     for job in jobs:
-        send(job)
+        try:
+            send(job)
+        except Exception:
+            log.exception("could not send %s %s to the broker", job.name, job.kwargs)
+            unsent.append(job)
+    if unsent:
+        raise QueueUnavailable(unsent)
 
 
 def _drop_pending(db: Session, _transaction: Any) -> None:

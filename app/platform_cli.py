@@ -37,7 +37,7 @@ def serve(host: str, port: int, no_worker: bool, concurrency: int) -> None:
     import uvicorn
 
     from app.main import create_app
-    from app.serve import prepare, start_worker, stop_worker
+    from app.serve import prepare, proxy_options, start_worker, stop_worker
 
     settings = get_settings()
     if settings.base_url == "http://127.0.0.1:8000" and (host, port) != ("127.0.0.1", 8000):
@@ -46,7 +46,9 @@ def serve(host: str, port: int, no_worker: bool, concurrency: int) -> None:
     worker = None if no_worker else start_worker(concurrency)
     print_welcome(welcome)
     try:
-        uvicorn.run(create_app(settings), host=host, port=port, log_level="warning")
+        uvicorn.run(
+            create_app(settings), host=host, port=port, log_level="warning", **proxy_options(settings)
+        )
     finally:
         if worker is not None:
             stop_worker(worker)

@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 from dataclasses import dataclass
+from typing import Any
 
 from sqlalchemy.orm import Session
 
@@ -44,6 +45,19 @@ class Welcome:
     password: str
     participant_links: list[str]
     participant_codes: list[str]
+
+
+def proxy_options(settings: Settings) -> dict[str, Any]:
+    """uvicorn's options for X-Forwarded-For: believed only from the configured proxies.
+
+    uvicorn believes it from 127.0.0.1 by default, so anyone reaching a server on the same host
+    (or through an unconfigured proxy) could pick their own address and escape every
+    per-address limit by changing it.
+    """
+    proxies = [address.strip() for address in settings.trusted_proxies.split(",") if address.strip()]
+    if not proxies:
+        return {"proxy_headers": False}
+    return {"proxy_headers": True, "forwarded_allow_ips": ",".join(proxies)}
 
 
 def participant_link(settings: Settings, token: str) -> str:

@@ -8,6 +8,8 @@ stuck: it is run again or failed with a reason.
 from __future__ import annotations
 
 import logging
+import os
+import socket
 import threading
 from typing import Any
 
@@ -43,13 +45,46 @@ def _start_sweeping(**_: Any) -> None:
 @worker_shutdown.connect
 def _stop(**_: Any) -> None:
     _stop_sweeping.set()
+    _forget()
+
+
+WORKER_NAME = f"{socket.gethostname()}:{os.getpid()}"
+"""This worker's heartbeat row: the web side refuses test runs while no worker beats."""
+
+
+def _beat() -> None:
+    """Stamp this worker's heartbeat (the database may be restarting: the next beat will do)."""
+    from app.runs.service import beat
+    from worker.runner import transaction
+
+    try:
+        with transaction() as db:
+            beat(db, WORKER_NAME)
+    except Exception:
+        log.exception("heartbeat failed")
+
+
+def _forget() -> None:
+    """Remove the heartbeat of this stopping worker."""
+    from app.runs.service import forget_worker
+    from worker.runner import transaction
+
+    try:
+        with transaction() as db:
+            forget_worker(db, WORKER_NAME)
+    except Exception:
+        log.exception("could not remove the heartbeat")
 
 
 def _sweep_forever() -> None:
     from worker.runner import sweep
 
-    interval = min(SWEEP_SECONDS, get_settings().stale_after_seconds / 2)
+    # The heartbeat comes with the sweep, a few times within WORKER_SILENT_AFTER_SECONDS.
+    settings = get_settings()
+    interval = min(SWEEP_SECONDS, settings.stale_after_seconds / 2, settings.worker_silent_after_seconds / 4)
+    _beat()
     while not _stop_sweeping.wait(interval):
+        _beat()
         try:
             requeued, resent = sweep()
         except Exception:  # the database may be restarting: try again next time

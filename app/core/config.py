@@ -60,6 +60,27 @@ class Settings(BaseSettings):
     """DEADLINE_SWEEP_SECONDS: how often the scheduler submits sessions past their deadline."""
     secure_cookies: bool = Field(default=False, alias="SASSLAB_SECURE_COOKIES")
     """SASSLAB_SECURE_COOKIES: send cookies over HTTPS only (set it behind TLS)."""
+    checks_per_minute: int = Field(default=60, ge=1)
+    """CHECKS_PER_MINUTE: static checks one participant may ask for in a minute."""
+    db_pool_size: int = Field(default=20, ge=2)
+    """DB_POOL_SIZE: database connections one web process keeps; one is kept for the scheduler."""
+    db_wait_seconds: float = Field(default=10.0, gt=0)
+    """DB_WAIT_SECONDS: how long a request waits for a free connection before "busy, try again"."""
+    requests_in_flight: int = Field(default=6, ge=1)
+    """REQUESTS_IN_FLIGHT: requests one participant or researcher may have open at once (event
+    streams apart); the next one is refused with 429 at once."""
+    address_requests_in_flight: int = Field(default=20, ge=1)
+    """ADDRESS_REQUESTS_IN_FLIGHT: the same for requests not signed in, per address."""
+    event_streams: int = Field(default=4, ge=1)
+    """EVENT_STREAMS: live-curve event streams one participant may hold open at once."""
+    body_max_bytes: int = Field(default=65_536, ge=1024)
+    """BODY_MAX_BYTES: the largest request body of a form (the editor's calls take CODE_MAX_BYTES)."""
+    trusted_proxies: str = Field(default="", alias="SASSLAB_TRUSTED_PROXIES")
+    """SASSLAB_TRUSTED_PROXIES: addresses of reverse proxies whose X-Forwarded-For is believed
+    (comma-separated, as uvicorn's --forwarded-allow-ips); empty: none, the peer is the client."""
+    worker_silent_after_seconds: float = Field(default=20.0, gt=0)
+    """WORKER_SILENT_AFTER_SECONDS: a worker with no heartbeat this long is gone; with none left,
+    test runs are refused and queued ones fail with a message."""
 
     @field_validator("data_dir")
     @classmethod

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import uuid
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -27,24 +27,44 @@ def utcnow() -> datetime:
     return datetime.now(UTC)
 
 
-def make_engine(url: str | URL) -> Engine:
-    """An engine set up for the backend the URL names."""
+def make_engine(url: str | URL, pool_size: int | None = None) -> Engine:
+    """An engine set up for the backend the URL names; ``pool_size`` fixes how many connections
+    it keeps (and caps it there), for the web app's gate to match."""
     url = make_url(url)
+    # Error messages and logs never carry statement parameters: they hold participants' code.
+    options: dict[str, Any] = {"hide_parameters": True}
+    if pool_size is not None:
+        options.update(pool_size=pool_size, max_overflow=0)
     if url.get_backend_name() == "sqlite":
-        return _make_sqlite_engine(url)
+        return _make_sqlite_engine(url, options)
     # Connections idle in the pool die when the server restarts; pre-ping replaces them.
-    return create_engine(url, pool_pre_ping=True)
+    return create_engine(url, pool_pre_ping=True, **options)
 
 
-def _make_sqlite_engine(url: URL) -> Engine:
+def _make_sqlite_engine(url: URL, options: dict[str, Any]) -> Engine:
     """An SQLite engine shared by the web app's threads and safe next to worker processes."""
     path = _sqlite_file(url)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    if path is None:
+        options.pop("pool_size", None)
+        options.pop("max_overflow", None)
+    else:
+        make_private_file(path)
     # The web server hands connections between threads; the pool keeps one thread per connection.
-    engine = create_engine(url, connect_args={"check_same_thread": False})
+    engine = create_engine(url, connect_args={"check_same_thread": False}, **options)
     event.listen(engine, "connect", _configure_sqlite_connection)
     return engine
+
+
+def make_private_file(path: Path) -> None:
+    """Create the database file readable by its owner only (SQLite gives its -wal and -shm files
+    the same mode), in a folder others cannot list: it holds participants' code and answers."""
+    if not path.parent.exists():
+        path.parent.mkdir(parents=True, mode=0o700)
+    if not path.exists():
+        path.touch(mode=0o600)
+    if path.stat().st_mode & 0o077:
+        with suppress(OSError):  # someone else's file: theirs to protect
+            path.chmod(0o600)
 
 
 def _sqlite_file(url: URL) -> Path | None:

@@ -72,6 +72,13 @@ def hash_password(password: str) -> str:
     return f"scrypt${SCRYPT['n']}${SCRYPT['r']}${SCRYPT['p']}${salt.hex()}${digest.hex()}"
 
 
+DUMMY_PASSWORD_HASH = (
+    "scrypt$16384$8$1$00000000000000000000000000000000$"
+    "0000000000000000000000000000000000000000000000000000000000000000"
+)
+"""Checked against when no account has the name, so that both answers take the same time."""
+
+
 def verify_password(password: str, stored: str) -> bool:
     """True if ``password`` matches the stored hash."""
     try:
@@ -125,6 +132,14 @@ class RateLimiter:
 
     def hit(self, key: str) -> float | None:
         """Count one event; None if allowed, else the seconds until one would be."""
+        return self._count(key, record=True)
+
+    def blocked(self, key: str) -> float | None:
+        """Without counting anything: None if an event would be allowed, else the seconds until one
+        would be (for limits that count failures only, recorded with ``hit`` once one fails)."""
+        return self._count(key, record=False)
+
+    def _count(self, key: str, record: bool) -> float | None:
         now = time.monotonic()
         with self._lock:
             events = self._events.setdefault(key, deque())
@@ -132,7 +147,10 @@ class RateLimiter:
                 events.popleft()
             if len(events) >= self.limit:
                 return events[0] + self.window - now
-            events.append(now)
+            if record:
+                events.append(now)
+            elif not events:
+                del self._events[key]
             return None
 
 

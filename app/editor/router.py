@@ -14,8 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.core.config import Settings
 from app.core.db import utcnow
-from app.core.errors import Conflict
-from app.core.hashing import text_sha256
+from app.core.errors import Conflict, TooMany
 from app.core.security import limiter, verify_csrf
 from app.core.timestamps import iso_utc
 from app.deps import CurrentGroup, CurrentParticipant, CurrentSession, CurrentStudy, DbDep, SettingsDep
@@ -26,6 +25,9 @@ from app.participation.service import submit_if_due, submit_session
 from app.studies.schemas import StudyFile
 
 router = APIRouter(prefix="/api", dependencies=[Depends(verify_csrf)])
+NOT_UNDERSTOOD = (
+    "The page sent something the server does not understand; reload the page (your code is saved)."
+)
 M = TypeVar("M", bound=BaseModel)
 
 
@@ -43,11 +45,17 @@ async def read_json(request: Request, model: type[M], settings: Settings) -> M:
             )
     try:
         return model.model_validate(json.loads(body or b"{}"))
-    except (ValueError, ValidationError):
-        raise HTTPException(
-            422,
-            "The page sent something the server does not understand; reload the page (your code is saved).",
-        ) from None
+    except ValidationError as error:
+        raise HTTPException(422, invalid_body_message(error)) from None
+    except (ValueError, RecursionError):  # not JSON, or nested deeper than the parser goes
+        raise HTTPException(422, NOT_UNDERSTOOD) from None
+
+
+def invalid_body_message(error: ValidationError) -> str:
+    """A plain sentence for a body the models refuse (the code's NUL is named)."""
+    if any("NUL" in str(problem.get("msg", "")) for problem in error.errors()):
+        return "Your code holds a NUL character (\\0), which cannot be saved; remove it and try again."
+    return NOT_UNDERSTOOD
 
 
 async def code_body(request: Request, settings: SettingsDep) -> CodeIn:
@@ -103,19 +111,23 @@ def save(
     if wait is not None:
         raise HTTPException(429, f"Saving too often; the next save is in {wait:.0f} s.")
     session = editing_session(db, participant, study, current)
-    snapshot = service.save_code(
+    saved = service.save_code(
         db, session, size_checked(body.source, settings), body.seq, SnapshotReason.AUTOSAVE, settings
     )
-    saved = snapshot.saved_at if snapshot else utcnow()
+    # The truth about this save: ``kept`` False means the server's current code is another
+    # (a later save, or another tab's at the same number), whose hash and time these are.
+    snapshot = saved.snapshot
     return {
+        "kept": saved.kept,
         "seq": session.last_seq,
-        "saved_at": iso_utc(saved),
-        "sha256": text_sha256(body.source),
+        "saved_at": iso_utc(snapshot.saved_at if snapshot else utcnow()),
+        "sha256": snapshot.sha256 if snapshot else None,
     }
 
 
 @router.post("/editor/check")
 def check(
+    request: Request,
     participant: CurrentParticipant,
     study: CurrentStudy,
     group: CurrentGroup,
@@ -124,7 +136,10 @@ def check(
     db: DbDep,
     settings: SettingsDep,
 ) -> dict[str, Any]:
-    """The static check only: syntax, the function, its parameters."""
+    """The static check only: syntax, the function, its parameters (rate-limited: it parses)."""
+    wait = limiter(request, "check", settings.checks_per_minute).hit(f"participant:{participant.id}")
+    if wait is not None:
+        raise TooMany(f"Checking too often; the next check is in {wait:.0f} s.", wait)
     session = editing_session(db, participant, study, current)
     error = service.static_check(size_checked(body.source, settings), session.condition, group.tile_coding)
     return {"ok": error is None, "error": error.as_dict() if error else None}

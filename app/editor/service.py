@@ -8,6 +8,7 @@ participant's click, the scheduler and a second web process can race without a d
 from __future__ import annotations
 
 import json
+import logging
 import random
 from dataclasses import dataclass
 from datetime import datetime, timedelta
@@ -15,8 +16,9 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import func, select, update
+from sqlalchemy import func, or_, select, update
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.attributes import set_committed_value
 
 from app.core.config import Settings
 from app.core.db import PROJECT_ROOT, utcnow
@@ -40,11 +42,28 @@ from app.rl.domains.registry import get_domain
 from app.rl.hooks import HookError, check_source
 from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
-from app.runs.service import ACTIVE, cancel_session_runs, create_test_run, updated
+from app.runs.service import (
+    ACTIVE,
+    cancel_session_runs,
+    create_test_run,
+    last_worker_seen,
+    updated,
+    workers_alive,
+)
 from app.studies.schemas import Group, StudyFile, asset_name
 
+log = logging.getLogger(__name__)
+NO_WORKER_MESSAGE = (
+    "No worker is running, so test runs cannot start; the researcher has been notified. "
+    "Your code is saved; try again in a few minutes."
+)
 TEMPLATES_DIR = PROJECT_ROOT / "study_assets" / "templates"
 BASELINES_DIR = PROJECT_ROOT / "study_assets" / "baselines"
+SUBMITTED = "This session has been submitted; your last saved code was kept."
+STALE_RUN = (
+    "Another tab or computer saved newer code for this session; reload the page to get it "
+    "(what you typed here is kept in this browser)."
+)
 DEADLINE_GRACE_SECONDS = 5.0
 """Saves still land this long after the deadline (the browser's last save is on its way)."""
 CONDITION_TITLES = {
@@ -58,7 +77,8 @@ CONDITION_TITLES = {
 
 @dataclass(frozen=True)
 class StaticError:
-    """A mistake found without running the code, with its line."""
+    """Why a run did not start: a mistake found without running the code (with its line), or no
+    worker to run it (kind "unavailable")."""
 
     kind: str
     message: str
@@ -127,6 +147,15 @@ def last_snapshot(db: Session, session_id: int) -> CodeSnapshot | None:
     )
 
 
+@dataclass(frozen=True)
+class Saved:
+    """What became of a save: whether its code is now the session's current code, and that code."""
+
+    kept: bool
+    snapshot: CodeSnapshot | None
+    """The current code's snapshot (None while the template was never saved)."""
+
+
 def save_code(
     db: Session,
     session: StudySession,
@@ -135,21 +164,28 @@ def save_code(
     reason: SnapshotReason,
     settings: Settings,
     now: datetime | None = None,
-) -> CodeSnapshot | None:
-    """Store the code if it is new; an autosave older than the last stored is ignored.
+) -> Saved:
+    """Store the code as the session's current code if its sequence number is the newest.
 
+    An autosave must carry a number above the last stored (a late one, or a second tab's at the
+    same number, is not kept); a run or a submission may carry the last one itself, since the
+    page saves just before. Which save is current is decided by one conditional UPDATE of the
+    session, so concurrent saves cannot move ``last_seq`` backwards or keep the older code, and
+    none lands once the session is submitted. Unchanged code makes no new snapshot.
     Raises Conflict once the session no longer takes code, ValueError over the size cap.
     """
     now = now or utcnow()
     check_size(source, settings)
     if not accepts_code(session, now):
-        raise Conflict("This session has been submitted; your last saved code was kept.", "/s/")
-    if reason == SnapshotReason.AUTOSAVE and seq <= session.last_seq:
-        return None
-    session.last_seq = max(session.last_seq, seq)
+        raise Conflict(SUBMITTED, "/s/")
+    if not claim_seq(db, session, seq, strictly_newer=reason == SnapshotReason.AUTOSAVE, now=now):
+        db.refresh(session)
+        if not accepts_code(session, now):
+            raise Conflict(SUBMITTED, "/s/")
+        return Saved(kept=False, snapshot=last_snapshot(db, session.id))
     previous = last_snapshot(db, session.id)
     if previous is not None and previous.source == source and reason == SnapshotReason.AUTOSAVE:
-        return previous
+        return Saved(kept=True, snapshot=previous)
     snapshot = CodeSnapshot(
         session_id=session.id,
         seq=seq,
@@ -160,7 +196,34 @@ def save_code(
     )
     db.add(snapshot)
     db.flush()
-    return snapshot
+    return Saved(kept=True, snapshot=snapshot)
+
+
+def claim_seq(db: Session, session: StudySession, seq: int, strictly_newer: bool, now: datetime) -> bool:
+    """Make ``seq`` the session's last sequence number if it is the newest and the session still
+    takes code: one conditional UPDATE (it also locks the row until the commit, so the snapshot
+    this save then adds is ordered after any concurrent one's). True if it did."""
+    newest = StudySession.last_seq < seq if strictly_newer else StudySession.last_seq <= seq
+    cutoff = now - timedelta(seconds=DEADLINE_GRACE_SECONDS)
+    done = updated(
+        db,
+        update(StudySession)
+        .where(
+            StudySession.id == session.id,
+            StudySession.status == SessionStatus.EDITING,
+            or_(
+                StudySession.deadline_at.is_(None),
+                StudySession.paused_at.is_not(None),
+                StudySession.deadline_at >= cutoff,
+            ),
+            newest,
+        )
+        .values(last_seq=seq)
+        .execution_options(synchronize_session=False),
+    )
+    if done:
+        set_committed_value(session, "last_seq", seq)
+    return done == 1
 
 
 def current_source(db: Session, session: StudySession, group: Group) -> str:
@@ -227,11 +290,15 @@ def start_run(
 ) -> Run | StaticError:
     """Save, check statically, then queue a sandboxed test run (cancelling the session's last)."""
     now = now or utcnow()
-    save_code(db, session, source, seq, SnapshotReason.RUN, settings, now)
+    if not save_code(db, session, source, seq, SnapshotReason.RUN, settings, now).kept:
+        raise Conflict(STALE_RUN)
     error = static_check(source, session.condition, group.tile_coding)
     if error is not None:
         return error
     check_run_rate(db, session, settings, now)
+    if not workers_alive(db, settings.worker_silent_after_seconds, now):
+        log.error("a test run was refused: no worker has been seen since %s", last_worker_seen(db))
+        return StaticError("unavailable", NO_WORKER_MESSAGE, None)
     request = run_request(session, study, group, source)
     limits = limits_for(session.domain, request.procedure).as_dict()
     return create_test_run(db, request, limits, session_id=session.id)

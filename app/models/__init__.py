@@ -8,6 +8,7 @@ from app.models.researcher import Researcher, Role
 from app.models.run import Evaluation, EvaluationStatus, Run, RunBatch, RunKind, RunStatus
 from app.models.session import CodeSnapshot, SessionStatus, SnapshotReason, StudySession, Submission
 from app.models.study import Study, StudyVersion
+from app.models.worker import WorkerHeartbeat
 
 __all__ = [
     "AuditEvent",
@@ -35,4 +36,5 @@ __all__ = [
     "Submission",
     "TlxResponse",
     "UTCDateTime",
+    "WorkerHeartbeat",
 ]

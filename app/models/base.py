@@ -22,6 +22,10 @@ NAMING_CONVENTION = {
 }
 
 
+INT4_MAX = 2**31 - 1
+"""The largest value of a plain Integer column (and id) on PostgreSQL: input past it is refused."""
+
+
 class UTCDateTime(TypeDecorator[datetime]):
     """An aware datetime stored in UTC; read back aware on SQLite too, which keeps no zone."""
 

@@ -58,6 +58,8 @@ class Participant(Base):
     enrolled_at: Mapped[datetime] = mapped_column(default=utcnow)
     withdrawn_at: Mapped[datetime | None]
     last_seen_at: Mapped[datetime | None]
+    session_epoch: Mapped[int] = mapped_column(default=0, server_default="0")
+    """Signed-in cookies carry it; signing out (on a shared lab machine) increments it."""
 
     consent: Mapped[Consent | None] = relationship(back_populates="participant")
     demographics: Mapped[Demographics | None] = relationship(back_populates="participant")

@@ -32,3 +32,5 @@ class Researcher(Base):
     role: Mapped[str] = mapped_column(String(16), default=Role.RESEARCHER.value)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     last_login_at: Mapped[datetime | None]
+    session_epoch: Mapped[int] = mapped_column(default=0, server_default="0")
+    """Signed in cookies carry it; signing out increments it, so every copy of them stops working."""

@@ -42,7 +42,9 @@ def join_by_code(request: Request, form: PostedForm, db: DbDep, settings: Settin
     """Sign in with a typed code (rate-limited per address against guessing)."""
     code = form.get("code", "")
     address = request.client.host if request.client else "unknown"
-    wait = limiter(request, "join", settings.joins_per_minute).hit(address)
+    # Only wrong codes count: a lab behind one address signs in a whole room at once.
+    attempts = limiter(request, "join", settings.joins_per_minute)
+    wait = attempts.blocked(address)
     if wait is not None:
         return render(
             request,
@@ -52,6 +54,7 @@ def join_by_code(request: Request, form: PostedForm, db: DbDep, settings: Settin
         )
     participant = service.by_code(db, code)
     if participant is None:
+        attempts.hit(address)
         return render(
             request,
             "participation/join.html",
@@ -74,7 +77,16 @@ def sign_in(request: Request, participant: Participant) -> Response:
     """Remember the participant in this browser's signed cookie (replacing anyone before)."""
     request.session.clear()
     request.session["participant_id"] = participant.id
+    request.session["epoch"] = participant.session_epoch
     return see_other("/s/")
+
+
+@router.post("/signout")
+def sign_out(request: Request, participant: CurrentParticipant) -> Response:
+    """Sign out of this browser (a shared lab machine), and make every copy of the cookie useless."""
+    participant.session_epoch += 1
+    request.session.clear()
+    return see_other("/join")
 
 
 @router.get("/s/")

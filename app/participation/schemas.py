@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 
 DEGREES = (
@@ -18,6 +19,8 @@ GENDERS = ("female", "male", "non-binary", "another", "prefer not to say")
 RL_EXPERIENCE = ("none", "heard of it", "took a course", "used it in a project", "research in RL")
 CHOICES = {"gender": GENDERS, "degree": DEGREES, "rl_experience": RL_EXPERIENCE}
 AGE_RANGE = range(16, 121)
+AGE = re.compile(r"[0-9]{1,3}")
+"""Whole years in ASCII digits (str.isdigit also takes "²", which int() refuses)."""
 
 
 def parse_demographics(form: Mapping[str, str], asked: list[str]) -> tuple[dict[str, object], dict[str, str]]:
@@ -29,7 +32,7 @@ def parse_demographics(form: Mapping[str, str], asked: list[str]) -> tuple[dict[
         if not value:
             answers[name] = None
         elif name == "age":
-            if not value.isdigit() or int(value) not in AGE_RANGE:
+            if not AGE.fullmatch(value) or int(value) not in AGE_RANGE:
                 errors[name] = (
                     f"Give your age in whole years ({AGE_RANGE[0]}-{AGE_RANGE[-1]}), or leave it blank."
                 )

@@ -8,6 +8,7 @@ from fastapi.responses import RedirectResponse, Response
 from app.core.security import limiter, verify_csrf
 from app.core.templating import render
 from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
+from app.models import Researcher
 from app.researchers import service
 
 router = APIRouter(prefix="/researcher", dependencies=[Depends(verify_csrf)])
@@ -24,8 +25,11 @@ def login(request: Request, form: PostedForm, db: DbDep, settings: SettingsDep) 
     """Sign in (rate-limited per address against guessing)."""
     username, password = form.get("username", ""), form.get("password", "")
     address = request.client.host if request.client else "unknown"
-    wait = limiter(request, "login", settings.joins_per_minute).hit(address)
+    attempts = limiter(request, "login", settings.joins_per_minute)
+    wait = attempts.blocked(address)
     researcher = None if wait is not None else service.authenticate(db, username, password)
+    if researcher is None and wait is None:
+        attempts.hit(address)  # only failures count
     if researcher is None:
         error = (
             f"Too many attempts; try again in {wait:.0f} s."
@@ -40,12 +44,17 @@ def login(request: Request, form: PostedForm, db: DbDep, settings: SettingsDep) 
         )
     request.session.clear()
     request.session["researcher_id"] = researcher.id
+    request.session["epoch"] = researcher.session_epoch
     return RedirectResponse("/researcher", status_code=303)
 
 
 @router.post("/logout")
-def logout(request: Request) -> Response:
-    """Sign out."""
+def logout(request: Request, db: DbDep) -> Response:
+    """Sign out: the account's epoch moves on, so this cookie and every copy of it stop working."""
+    researcher_id = request.session.get("researcher_id")
+    researcher = db.get(Researcher, researcher_id) if isinstance(researcher_id, int) else None
+    if researcher is not None and request.session.get("epoch", 0) == researcher.session_epoch:
+        researcher.session_epoch += 1
     request.session.clear()
     return RedirectResponse("/researcher/login", status_code=303)
 

@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
-from app.core.security import hash_password, verify_password
+from app.core.security import DUMMY_PASSWORD_HASH, hash_password, verify_password
 from app.models import Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
 
 
@@ -36,7 +36,9 @@ def set_password(db: Session, username: str, password: str, role: Role = Role.AD
 def authenticate(db: Session, username: str, password: str) -> Researcher | None:
     """The researcher with these credentials, or None."""
     researcher = db.scalar(select(Researcher).where(Researcher.username == username))
-    if researcher is None or not verify_password(password, researcher.password_hash):
+    # A missing account costs the same scrypt as a wrong password: the time tells no names.
+    stored = researcher.password_hash if researcher is not None else DUMMY_PASSWORD_HASH
+    if not verify_password(password, stored) or researcher is None:
         return None
     researcher.last_login_at = utcnow()
     return researcher

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 from collections.abc import AsyncIterator
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi import APIRouter, Depends, HTTPException, Path, Request
 from fastapi.responses import StreamingResponse
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
+from app.core.gate import DatabaseGate
 from app.core.security import verify_csrf
 from app.deps import CurrentParticipant, DbDep
 from app.models import Participant, Run, RunBatch, RunStatus, StudySession
+from app.models.base import INT4_MAX
 from app.runs.service import FINISHED, request_cancel
 
 router = APIRouter(prefix="/api/runs", dependencies=[Depends(verify_csrf)])
@@ -25,6 +28,10 @@ QUEUED_POLL_SECONDS = 1.0
 a full room most of the open curves are waiting."""
 KEEPALIVE_SECONDS = 15.0
 BATCHES_PER_POLL = 500
+EVENT_ID = re.compile(r"[0-9]{1,18}")
+"""A point's id as the stream sent it: ASCII digits within 64 bits (str.isdigit takes "²" too)."""
+RunId = Annotated[int, Path(ge=1, le=INT4_MAX, description="a run's id")]
+"""Run ids are 32-bit on PostgreSQL; a larger one is a 422, never a database error."""
 
 
 def owned_run(db: Session, participant: Participant, run_id: int) -> Run:
@@ -41,7 +48,7 @@ def owned_run(db: Session, participant: Participant, run_id: int) -> Run:
 
 
 @router.post("/{run_id}/cancel")
-def cancel(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str, str]:
+def cancel(run_id: RunId, participant: CurrentParticipant, db: DbDep) -> dict[str, str]:
     """Ask the worker to stop the run."""
     run = owned_run(db, participant, run_id)
     if run.status in FINISHED:
@@ -51,7 +58,7 @@ def cancel(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str,
 
 
 @router.get("/{run_id}/replay")
-def replay(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
+def replay(run_id: RunId, participant: CurrentParticipant, db: DbDep) -> dict[str, Any]:
     """The test game the run's trained agent played, frame by frame."""
     run = owned_run(db, participant, run_id)
     game = (run.result or {}).get("replay")
@@ -61,7 +68,7 @@ def replay(run_id: int, participant: CurrentParticipant, db: DbDep) -> dict[str,
 
 
 @router.get("/{run_id}/events")
-def events(run_id: int, request: Request, participant: CurrentParticipant, db: DbDep) -> StreamingResponse:
+def events(run_id: RunId, request: Request, participant: CurrentParticipant, db: DbDep) -> StreamingResponse:
     """The run's points as server-sent events, then its end; resumes after Last-Event-ID."""
     owned_run(db, participant, run_id)
     after = last_event_id(request)
@@ -74,9 +81,10 @@ def events(run_id: int, request: Request, participant: CurrentParticipant, db: D
 
 
 def last_event_id(request: Request) -> int:
-    """The id of the last point the browser has (0 for none)."""
+    """The id of the last point the browser has (0 for none, or for anything but a plain number:
+    the stream then starts over, which only repeats points the page draws once)."""
     value = request.headers.get("last-event-id", "0")
-    return int(value) if value.isdigit() else 0
+    return int(value) if EVENT_ID.fullmatch(value) else 0
 
 
 async def run_events(
@@ -85,8 +93,14 @@ async def run_events(
     """Poll the stored points and the run's status; send what is new."""
     status = None
     idle = 0.0
+    gate: DatabaseGate = request.app.state.gate
     while not await request.is_disconnected():
-        batches, run = await asyncio.to_thread(read_progress, sessions, run_id, after)
+        try:
+            async with gate.slot():
+                batches, run = await asyncio.to_thread(read_progress, sessions, run_id, after)
+        except HTTPException:  # every connection busy for a while: look again at the next poll
+            await asyncio.sleep(POLL_SECONDS)
+            continue
         for batch in batches:
             after = batch["id"]
             yield sse("batch", batch, after)

@@ -15,13 +15,13 @@ from datetime import datetime, timedelta
 from typing import Any, cast
 
 import numpy as np
-from sqlalchemy import CursorResult, Executable, delete, select, update
+from sqlalchemy import CursorResult, Executable, delete, func, select, update
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
 from app.core.hashing import text_sha256
 from app.jobs import Job, enqueue_after_commit
-from app.models import Evaluation, Run, RunBatch
+from app.models import Evaluation, Run, RunBatch, WorkerHeartbeat
 from app.models.run import EvaluationStatus, RunKind, RunStatus
 from app.rl.runs import RunRequest
 from app.rl.version import engine_version
@@ -505,3 +505,66 @@ def resend_waiting_runs(db: Session, older_than: float) -> list[int]:
         )
         enqueue_run(db, run)
     return [run.id for run in waiting]
+
+
+NO_WORKER = "no worker is running; the researcher has been notified"
+NOT_QUEUED = "the run could not be queued; try again"
+
+
+def beat(db: Session, name: str, now: datetime | None = None) -> None:
+    """Stamp worker ``name``'s heartbeat (its row is made on the first beat)."""
+    now = now or utcnow()
+    if not updated(db, update(WorkerHeartbeat).where(WorkerHeartbeat.name == name).values(seen_at=now)):
+        db.add(WorkerHeartbeat(name=name, started_at=now, seen_at=now))
+        db.flush()
+
+
+def forget_worker(db: Session, name: str) -> None:
+    """Remove a stopping worker's heartbeat, so the web side knows at once it is gone."""
+    db.execute(delete(WorkerHeartbeat).where(WorkerHeartbeat.name == name))
+
+
+def last_worker_seen(db: Session) -> datetime | None:
+    """When a worker last beat, or None if none ever did (or all stopped cleanly)."""
+    return db.scalar(select(func.max(WorkerHeartbeat.seen_at)))
+
+
+def workers_alive(db: Session, silent_after: float, now: datetime | None = None) -> bool:
+    """Whether some worker beat within ``silent_after`` seconds."""
+    seen = last_worker_seen(db)
+    return seen is not None and seen >= (now or utcnow()) - timedelta(seconds=silent_after)
+
+
+def fail_runs_without_workers(db: Session, silent_after: float, now: datetime | None = None) -> list[int]:
+    """With no live worker, fail the runs queued longer than ``silent_after`` (none would ever start
+    them); their ids. A queued run younger than that may still be taken by a worker starting up."""
+    now = now or utcnow()
+    if workers_alive(db, silent_after, now):
+        return []
+    cutoff = now - timedelta(seconds=silent_after)
+    waiting = db.scalars(select(Run.id).where(Run.status == RunStatus.QUEUED, Run.queued_at < cutoff)).all()
+    return [run_id for run_id in waiting if fail_queued(db, run_id, NO_WORKER, "no worker heartbeat", now)]
+
+
+def fail_unsent_runs(db: Session, run_ids: Sequence[int]) -> list[int]:
+    """Fail queued runs whose job the broker refused, so none stays queued for nobody; their ids."""
+    return [run_id for run_id in run_ids if fail_queued(db, run_id, NOT_QUEUED, "the broker refused the job")]
+
+
+def fail_queued(db: Session, run_id: int, message: str, detail: str, now: datetime | None = None) -> bool:
+    """Fail one run still queued, with the participant's message; True if this call did it."""
+    evaluation_id = db.scalar(select(Run.evaluation_id).where(Run.id == run_id))
+    done = updated(
+        db,
+        update(Run)
+        .where(Run.id == run_id, Run.status == RunStatus.QUEUED)
+        .values(
+            status=RunStatus.FAILED.value,
+            finished_at=now or utcnow(),
+            error_kind="unavailable",
+            error_message=message,
+            error_detail=detail,
+        ),
+    )
+    ended(db, done, evaluation_id)
+    return done == 1

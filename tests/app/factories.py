@@ -93,3 +93,11 @@ def make_submission(db: Any) -> int:
     db.add(submission)
     db.flush()
     return submission.id
+
+
+def worker_beating(db: Any) -> None:
+    """A worker's heartbeat, stamped now: test runs may start (no real worker takes them)."""
+    from app.runs.service import beat
+
+    beat(db, "test-worker:1")
+    db.commit()

@@ -39,6 +39,7 @@ TABLES = {
     "likert_answers",
     "page_events",
     "audit_events",
+    "worker_heartbeats",
 }
 
 

@@ -33,6 +33,7 @@ from app.participation import flow
 from app.participation.service import Enrolment, withdraw
 from app.studies.schemas import STUDIES_DIR
 from app.studies.service import load_study
+from tests.app.factories import worker_beating
 from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 pytestmark = pytest.mark.db
@@ -41,7 +42,8 @@ pytestmark = pytest.mark.db
 @pytest.fixture
 def app(engine: Engine, db: Session, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[FastAPI]:
     """The web app on the test database (emptied after each test by the db fixture); queued runs
-    go to an embedded broker in the test's folder, where no worker takes them."""
+    go to an embedded broker in the test's folder, where no worker takes them (one seems to beat)."""
+    worker_beating(db)
     with private_broker(tmp_path, monkeypatch):
         yield make_app(web_settings(str(tmp_path), RUNS_PER_MINUTE="3"), make_session_factory(engine))
 
