@@ -157,25 +157,62 @@ test("429 waits the time the server asks, then saves", async () => {
   assert.equal(saver.state().state, "saved");
 });
 
-test("a save the server ignored (a later seq exists) is sent again above that seq", async () => {
-  const clock = fakeClock();
+/** A server holding another tab's save at seq 20: it keeps a save only above the last seq. */
+function otherTabServer(storedSeq, keptFlag = true) {
   const saves = [];
-  let stored = 20;
+  let stored = storedSeq;
   const fetch = async (url, init) => {
     const body = JSON.parse(init.body);
     saves.push(body.seq);
+    const kept = body.seq > stored;
     stored = Math.max(stored, body.seq);
-    return { status: 200, json: async () => ({ seq: stored, saved_at: "2026-12-14T02:00:00Z" }) };
+    const answer = { seq: stored, saved_at: "2026-12-14T02:00:00Z" };
+    if (keptFlag) answer.kept = kept;
+    return { status: 200, json: async () => answer };
   };
+  return { fetch, saves };
+}
+
+function otherTabSetup(server, initialSeq) {
+  const clock = fakeClock();
+  const storage = memoryStorage();
   const doc = { text: "a" };
   const saver = createSaver({
-    url: "/s", csrfToken: "t", storageKey: "k", initialSeq: 3, savedSource: "a",
-    getSource: () => doc.text, fetch, now: clock.now, setTimeout: clock.setTimeout,
-    clearTimeout: clock.clearTimeout, storage: memoryStorage(),
+    url: "/s", csrfToken: "t", storageKey: "k", initialSeq, savedSource: "a",
+    getSource: () => doc.text, fetch: server.fetch, now: clock.now, setTimeout: clock.setTimeout,
+    clearTimeout: clock.clearTimeout, storage,
   });
+  return { clock, storage, doc, saver };
+}
+
+test("a save the server did not keep (a later seq exists) says so, keeps the local copy and is not resent on its own", async () => {
+  const server = otherTabServer(20, false);
+  const { clock, storage, doc, saver } = otherTabSetup(server, 3);
   doc.text = "ab";
   saver.changed();
+  await clock.advance(10000);
+  assert.deepEqual(server.saves, [4], "the other tab's newer code is not overwritten behind its back");
+  assert.equal(saver.state().state, "conflict");
+  assert.match(saver.state().message, /another tab/);
+  assert.equal(JSON.parse(storage.getItem("k")).source, "ab", "this page's text is kept in the browser");
+  assert.equal(saver.hasUnsaved(), true);
+  doc.text = "abc";
+  saver.changed();
   await clock.advance(3000);
-  assert.deepEqual(saves, [4, 21]);
+  assert.deepEqual(server.saves, [4, 21], "the participant's next edit here is saved above the other tab's");
   assert.equal(saver.state().state, "saved");
+});
+
+test("a second tab's save at the same seq that the server did not keep is not shown as saved", async () => {
+  const server = otherTabServer(6);
+  const { clock, storage, doc, saver } = otherTabSetup(server, 5);
+  doc.text = "mine";
+  saver.changed();
+  await clock.advance(3000);
+  assert.deepEqual(server.saves, [6]);
+  assert.equal(saver.state().state, "conflict", "kept: false is the truth, whatever the seq");
+  assert.equal(JSON.parse(storage.getItem("k")).source, "mine");
+  const flushed = await saver.flush();
+  assert.equal(flushed.ok, true, "a run's flush saves this text above the other tab's");
+  assert.deepEqual(server.saves, [6, 7]);
 });

@@ -85,6 +85,7 @@
     if (state.state === "pending" || state.state === "saving") return "Saving…";
     if (state.state === "offline") return "Offline — will retry";
     if (state.state === "error") return "Not saved: " + state.message;
+    if (state.state === "conflict") return "Not saved here: " + state.message;
     if (state.state === "closed") return "Submitted";
     return null;
   }

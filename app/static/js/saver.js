@@ -11,6 +11,9 @@
   const DEBOUNCE_MS = 800;
   const MAX_WAIT_MS = 2000;
   const BACKOFF_MS = [1000, 2000, 4000, 8000, 15000];
+  const CONFLICT_MESSAGE =
+    "another tab or computer saved newer code for this session; this page's text is kept in this " +
+    "browser. Reload to see the saved code, or type here to save this text over it";
 
   /** The local copy's storage, or null where the browser refuses it (private modes). */
   function defaultStorage() {
@@ -58,7 +61,8 @@
    *   getSource() -> str, onState({state, savedAt, message}), onRedirect(url);
    *   for tests: fetch, now, setTimeout, clearTimeout, storage.
    * States: "saved", "pending" (typed, save due soon), "saving", "offline" (retrying),
-   *   "error" (not saved; message says why; waits for the next change), "closed".
+   *   "error" (not saved; message says why; waits for the next change), "conflict" (the server
+   *   kept another tab's code, not this one; waits for the next change), "closed".
    */
   function createSaver(options) {
     const fetchFn = options.fetch || root.fetch.bind(root);
@@ -113,7 +117,7 @@
       keepLocalCopy();
       blocked = false;
       if (firstUnsavedAt === null) firstUnsavedAt = now();
-      if (state.state === "saved" || state.state === "error") setState("pending");
+      if (state.state === "saved" || state.state === "error" || state.state === "conflict") setState("pending");
       schedule();
     }
 
@@ -143,7 +147,7 @@
       if (closed) return Promise.resolve(outcome());
       if (!hasUnsaved()) {
         firstUnsavedAt = null;
-        if (state.state !== "error") setState("saved");
+        if (state.state !== "error" && state.state !== "conflict") setState("saved");
         return Promise.resolve(outcome());
       }
       const source = options.getSource();
@@ -191,11 +195,14 @@
       const body = answer.body || {};
       if (answer.status === 200) {
         failures = 0;
-        if (Number.isInteger(body.seq) && body.seq > sentSeq) {
-          // Another tab or machine saved a later seq: ours was ignored. Number above it so
-          // the text in front of the participant is stored on the next try.
-          seq = body.seq;
-          if (firstUnsavedAt === null) firstUnsavedAt = now();
+        if (body.kept === false || (Number.isInteger(body.seq) && body.seq > sentSeq)) {
+          // Another tab or machine saved later (or at the same number): the server kept its
+          // code, not ours. Say so, keep ours in this browser, and do not overwrite theirs on
+          // our own: the participant's next edit here (or a run) saves ours above it.
+          if (Number.isInteger(body.seq) && body.seq > seq) seq = body.seq;
+          blocked = true;
+          keepLocalCopy();
+          setState("conflict", CONFLICT_MESSAGE);
           return;
         }
         savedSource = source;
@@ -297,6 +304,7 @@
     DEBOUNCE_MS: DEBOUNCE_MS,
     MAX_WAIT_MS: MAX_WAIT_MS,
     BACKOFF_MS: BACKOFF_MS,
+    CONFLICT_MESSAGE: CONFLICT_MESSAGE,
   };
   if (typeof module === "object" && module.exports) module.exports = api;
   root.SasslabSaver = api;
