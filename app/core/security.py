@@ -109,7 +109,12 @@ async def verify_csrf(request: Request) -> None:
     if sent is None and is_form(request):
         value = (await request.form()).get(CSRF_FIELD)
         sent = value if isinstance(value, str) else None
-    if not isinstance(expected, str) or sent is None or not hmac.compare_digest(expected, sent):
+    # Compared as bytes: compare_digest refuses str with non-ASCII characters (a forged token).
+    if (
+        not isinstance(expected, str)
+        or sent is None
+        or not hmac.compare_digest(expected.encode(), sent.encode())
+    ):
         raise HTTPException(
             403, "This form has expired or did not come from this site; reload the page and try again."
         )
