@@ -9,7 +9,7 @@ from typing import Annotated
 import anyio
 from fastapi import Depends, HTTPException, Request
 from fastapi.concurrency import run_in_threadpool
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, sessionmaker
 
 from app.core.config import Settings
 from app.core.gate import DatabaseGate
@@ -42,24 +42,22 @@ async def get_db(request: Request) -> AsyncIterator[Session]:
         db: Session = request.app.state.sessions()
         try:
             yield db
-            await run_in_threadpool(commit, db)
-        except BaseException:
-            with anyio.CancelScope(shield=True):
-                await run_in_threadpool(db.rollback)
-            raise
+            await run_in_threadpool(commit, db, request.app.state.sessions)
         finally:
+            # Closing rolls back whatever was not committed (an error, a cancelled request).
             with anyio.CancelScope(shield=True):
                 await run_in_threadpool(db.close)
 
 
-def commit(db: Session) -> None:
-    """Commit; if the broker refused the jobs the transaction made, end their runs and say so."""
+def commit(db: Session, sessions: sessionmaker[Session]) -> None:
+    """Commit; if the broker refused the jobs the transaction made, end their runs (in a session
+    of their own: ``db`` is spent) and say so."""
     try:
         db.commit()
     except QueueUnavailable as refused:
         run_ids = [job.kwargs["run_id"] for job in refused.jobs if job.name == RUN_TASK]
-        with db.begin():
-            fail_unsent_runs(db, run_ids)
+        with sessions() as cleanup, cleanup.begin():
+            fail_unsent_runs(cleanup, run_ids)
         raise HTTPException(503, NOT_QUEUED_MESSAGE, headers={"Retry-After": "5"}) from None
 
 

@@ -65,5 +65,10 @@ def home(request: Request, researcher: CurrentResearcher, db: DbDep, settings: S
     return render(
         request,
         "researchers/overview.html",
-        {"researcher": researcher, "studies": service.overview(db), "base_url": settings.base_url},
+        {
+            "researcher": researcher,
+            "studies": service.overview(db),
+            "base_url": settings.base_url,
+            "workers": service.worker_status(db, settings.worker_silent_after_seconds),
+        },
     )

@@ -9,7 +9,9 @@ from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
 from app.core.security import DUMMY_PASSWORD_HASH, hash_password, verify_password
+from app.core.timestamps import iso_utc
 from app.models import Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
+from app.runs.service import last_worker_seen, workers_alive
 
 
 def create_researcher(db: Session, username: str, password: str, role: Role = Role.RESEARCHER) -> Researcher:
@@ -75,4 +77,15 @@ def participant_row(db: Session, participant: Participant) -> dict[str, Any]:
         "session": session,
         "runs": runs,
         "version": db.get(StudyVersion, participant.study_version_id),
+    }
+
+
+def worker_status(db: Session, silent_after: float) -> dict[str, Any]:
+    """Whether a worker is taking runs, when one last beat, and how many runs failed for want of one."""
+    seen = last_worker_seen(db)
+    failed = db.scalar(select(func.count(Run.id)).where(Run.error_kind == "unavailable")) or 0
+    return {
+        "alive": workers_alive(db, silent_after),
+        "last_seen": iso_utc(seen) if seen else None,
+        "unavailable_runs": failed,
     }
