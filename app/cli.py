@@ -280,6 +280,14 @@ def warm() -> None:
     help="With --load: how long they work in the editor (the demo's sessions last 10 min).",
 )
 @click.option("--database-url", help="With --latency or --load: the database (default: a fresh SQLite file).")
+@click.option(
+    "--hostile",
+    is_flag=True,
+    help="With --load: one participant is a hostile client; measured without it, then with it.",
+)
+@click.option(
+    "--split", is_flag=True, help="With --load: the web app and the worker on separate cores (taskset)."
+)
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
 def bench(
     quick: bool,
@@ -291,13 +299,18 @@ def bench(
     participants: int,
     seconds: int,
     database_url: str | None,
+    hostile: bool,
+    split: bool,
     json_path: Path | None,
 ) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
     if load:
         from benchmarks.load import run_load_benchmark
 
-        write_json(json_path, run_load_benchmark(participants, seconds, database_url, log=console.print))
+        figures = run_load_benchmark(
+            participants, seconds, database_url, log=console.print, hostile=hostile, split=split
+        )
+        write_json(json_path, figures)
         return
     if latency:
         from benchmarks.latency import run_latency_benchmark

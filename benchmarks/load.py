@@ -7,6 +7,12 @@ afterwards), walks N simulated participants through the demo study into the edit
 each one autosave every 2 s and start a test run every 20 s, following its live curve, as the
 editor page does. It reports the autosave latency they saw, the errors, and what became of
 the runs.
+
+``--hostile`` makes one of the participants a hostile client and measures twice on the same
+platform: first with it idle, then with it firing bursts of parallel requests and holding
+many live-curve streams open; the honest participants' autosave latency is reported for both.
+``--split`` runs the web app and the worker as separate processes on separate cores (``taskset``),
+the worker at its usual priority: what web and worker hosts of their own would give.
 """
 
 from __future__ import annotations
@@ -52,6 +58,12 @@ TARGET_P95_MS = 100.0
 STARTUP_SECONDS = 600.0
 """A worker with a cold compile cache on a busy machine takes minutes to be ready."""
 STOP_SECONDS = 60.0
+HOSTILE_BURST = 60
+"""Parallel requests in each of the hostile client's bursts."""
+HOSTILE_STREAMS = 20
+"""Live-curve streams the hostile client tries to hold open."""
+HOSTILE_PAUSE = 0.5
+"""Seconds between its bursts."""
 WORKER_READY = "compile cache ready"
 """What ``sasslab worker`` prints once it takes runs: measuring starts after it."""
 CSRF = re.compile(r'<meta name="csrf-token" content="([^"]+)"')
@@ -71,6 +83,8 @@ class Tally:
     runs_started: int = 0
     outcomes: Counter[str] = field(default_factory=Counter)
     points: int = 0
+    hostile: Counter[str] = field(default_factory=Counter)
+    """The hostile client's answers by status (its refusals are the point, not errors)."""
 
 
 @dataclass
@@ -90,11 +104,17 @@ class Participant:
 
 
 def run_load_benchmark(
-    participants: int = 30, seconds: int = 60, database_url: str | None = None, log: Log = console.print
+    participants: int = 30,
+    seconds: int = 60,
+    database_url: str | None = None,
+    log: Log = console.print,
+    hostile: bool = False,
+    split: bool = False,
 ) -> dict[str, Any]:
     """Start the platform on a fresh database, load it with participants, report the figures."""
-    if not 1 <= seconds <= MAX_SECONDS:
-        raise ValueError(f"--seconds must be between 1 and {MAX_SECONDS} (the demo's time limit)")
+    phases = 2 if hostile else 1
+    if not 1 <= seconds * phases <= MAX_SECONDS:
+        raise ValueError(f"--seconds (twice with --hostile) must be between 1 and {MAX_SECONDS} in all")
     with (
         exit_on_sigterm(),
         tempfile.TemporaryDirectory(prefix="sasslab-load-") as folder,
@@ -103,15 +123,37 @@ def run_load_benchmark(
         port = free_port()
         env = platform_environment(Path(folder), url if database_url else None, port)
         tokens = prepare_participants(env, participants)
-        with running_platform(env, port, Path(folder) / "serve.log", log):
+        with running_platform(env, port, Path(folder) / "serve.log", log, split):
             log(f"{participants} participants join and open the editor")
-            tally = asyncio.run(simulate(env["SASSLAB_BASE_URL"], tokens, seconds, log))
-    figures = summary(tally, participants, seconds, make_url(url).get_backend_name())
+            tallies = asyncio.run(simulate(env["SASSLAB_BASE_URL"], tokens, seconds, log, hostile))
+    backend = make_url(url).get_backend_name()
+    figures = summary(tallies[-1], participants, seconds, backend)
+    if hostile:
+        figures["honest_autosave_ms"] = {
+            "without_hostile": latencies(tallies[0]),
+            "with_hostile": latencies(tallies[1]),
+        }
+        figures["errors_without_hostile"] = dict(tallies[0].errors)
+        figures["hostile_answers"] = dict(tallies[1].hostile)
+        calm, loud = tallies[0], tallies[1]
+        calm_p95, loud_p95 = percentile(calm.save_ms, 95), percentile(loud.save_ms, 95)
+        figures["hostile_p95_ratio"] = round(loud_p95 / calm_p95, 2) if calm_p95 and loud_p95 else None
+    figures["split"] = split
     # How busy the machine was: this run's two sandboxed runs and web app are part of it; much
     # more means other work competed for the cores.
     figures["load_average"] = round(os.getloadavg()[0], 2)
     log(figures_table(figures))
     return figures
+
+
+def latencies(tally: Tally) -> dict[str, float | None]:
+    """The autosaves' p50, p95, p99 and max."""
+    return {
+        "p50": percentile(tally.save_ms, 50),
+        "p95": percentile(tally.save_ms, 95),
+        "p99": percentile(tally.save_ms, 99),
+        "max": max(tally.save_ms, default=None),
+    }
 
 
 def free_port() -> int:
@@ -175,34 +217,47 @@ def exit_now(signum: int, _frame: Any) -> None:
     sys.exit(128 + signum)
 
 
+SASSLAB = [sys.executable, "-c", "from app.cli import main; main()"]
+
+
 @contextmanager
-def running_platform(env: dict[str, str], port: int, log_path: Path, log: Log) -> Iterator[None]:
-    """`sasslab serve` on ``port`` until the block ends, however it ends."""
-    command = [
-        sys.executable,
-        "-c",
-        "from app.cli import main; main()",
-        "serve",
-        "--host",
-        "127.0.0.1",
-        "--port",
-        str(port),
-        "--concurrency",
-        "2",
-    ]
+def running_platform(
+    env: dict[str, str], port: int, log_path: Path, log: Log, split: bool = False
+) -> Iterator[None]:
+    """`sasslab serve` on ``port`` until the block ends, however it ends; with ``split``, the web
+    app alone on the first core and a `sasslab worker` on the second."""
+    serve = [*SASSLAB, "serve", "--host", "127.0.0.1", "--port", str(port), "--concurrency", "2"]
+    if split:
+        serve = ["taskset", "-c", "0", *serve, "--no-worker"]
     log(f"starting sasslab serve on port {port} (log: {log_path})")
     started = time.monotonic()
     with log_path.open("wb") as output:
         # Its own process group: Ctrl+C reaches only this process, which then stops the web
         # app, the worker and the worker's children together.
         process = subprocess.Popen(
-            command, env=env, stdout=output, stderr=subprocess.STDOUT, start_new_session=True
+            serve, env=env, stdout=output, stderr=subprocess.STDOUT, start_new_session=True
         )
+        worker = None
+        if split:
+            worker_command = [
+                "taskset",
+                "-c",
+                "1",
+                *SASSLAB,
+                "worker",
+                "--concurrency=2",
+                "--loglevel=warning",
+            ]
+            worker = subprocess.Popen(
+                worker_command, env=env, stdout=output, stderr=subprocess.STDOUT, start_new_session=True
+            )
         try:
             wait_until_ready(process, env["SASSLAB_BASE_URL"], log_path)
             log(f"platform ready in {time.monotonic() - started:.1f} s")
             yield
         finally:
+            if worker is not None:
+                stop_process_group(worker)
             stop_process_group(process)
 
 
@@ -276,19 +331,71 @@ def alive(pid: int) -> bool:
         return False
 
 
-async def simulate(base_url: str, tokens: list[str], seconds: float, log: Log) -> Tally:
-    """Every participant enters the editor, then all of them work in it for ``seconds``."""
-    tally = Tally()
+async def simulate(
+    base_url: str, tokens: list[str], seconds: float, log: Log, hostile: bool = False
+) -> list[Tally]:
+    """Every participant enters the editor, then all of them work in it for ``seconds``; with
+    ``hostile``, twice: the last participant idle, then attacking. A tally per phase."""
     clients = [httpx.AsyncClient(base_url=base_url, timeout=30) for _ in tokens]
     try:
         editors = await asyncio.gather(*(enter_editor(c, t) for c, t in zip(clients, tokens, strict=True)))
-        log(f"measuring for {seconds:.0f} s")
-        until = asyncio.get_running_loop().time() + seconds
-        await asyncio.gather(*(work(editor, tally, until) for editor in editors))
-        await stop_following(editors)
+        honest, attacker = (editors[:-1], editors[-1]) if hostile and len(editors) > 1 else (editors, None)
+        tallies = []
+        for active in (False, True) if attacker else (False,):
+            log(f"measuring for {seconds:.0f} s" + (" with the hostile client" if active else ""))
+            tally = Tally()
+            until = asyncio.get_running_loop().time() + seconds
+            work_done = [work(editor, tally, until) for editor in honest]
+            if active and attacker is not None:
+                work_done.append(attack(base_url, attacker, tally, until))
+            await asyncio.gather(*work_done)
+            await stop_following(editors)
+            tallies.append(tally)
     finally:
         await asyncio.gather(*(client.aclose() for client in clients))
-    return tally
+    return tallies
+
+
+async def attack(base_url: str, editor: Participant, tally: Tally, until: float) -> None:
+    """The hostile client: many live-curve streams held open, and bursts of parallel requests."""
+    loop = asyncio.get_running_loop()
+    started = await post_json(editor, "/api/editor/run", editor.next_code(), tally, "hostile run")
+    run_id = (started or {}).get("run_id")
+    limits = httpx.Limits(max_connections=HOSTILE_BURST + HOSTILE_STREAMS)
+    async with httpx.AsyncClient(
+        base_url=base_url, cookies=editor.client.cookies, timeout=30, limits=limits
+    ) as client:
+        streams = [
+            asyncio.create_task(hold_stream(client, run_id, tally, until)) for _ in range(HOSTILE_STREAMS)
+        ]
+        while loop.time() < until:
+            answers = await asyncio.gather(
+                *(client.get("/api/editor/state") for _ in range(HOSTILE_BURST)), return_exceptions=True
+            )
+            for answer in answers:
+                tally.hostile[
+                    str(answer.status_code) if isinstance(answer, httpx.Response) else "failed"
+                ] += 1
+            await asyncio.sleep(HOSTILE_PAUSE)
+        for stream in streams:
+            stream.cancel()
+        await asyncio.gather(*streams, return_exceptions=True)
+
+
+async def hold_stream(client: httpx.AsyncClient, run_id: int | None, tally: Tally, until: float) -> None:
+    """Hold a live-curve stream open until ``until``, opening it again when it is refused or ends."""
+    loop = asyncio.get_running_loop()
+    path = f"/api/runs/{run_id}/events"
+    while run_id is not None and loop.time() < until:
+        try:
+            async with client.stream("GET", path, timeout=httpx.Timeout(30, read=None)) as response:
+                tally.hostile[f"stream {response.status_code}"] += 1
+                async for _ in response.aiter_lines():
+                    if loop.time() >= until:
+                        return
+        except httpx.HTTPError:
+            tally.hostile["stream failed"] += 1
+        await asyncio.sleep(0.2)
 
 
 async def enter_editor(client: httpx.AsyncClient, token: str) -> Participant:
@@ -437,12 +544,7 @@ def summary(tally: Tally, participants: int, seconds: int, database: str) -> dic
         "cores": os.cpu_count(),
         "database": database,
         "autosaves": tally.saves,
-        "autosave_ms": {
-            "p50": percentile(tally.save_ms, 50),
-            "p95": p95,
-            "p99": percentile(tally.save_ms, 99),
-            "max": max(tally.save_ms, default=None),
-        },
+        "autosave_ms": latencies(tally),
         "errors": dict(tally.errors),
         "runs_started": tally.runs_started,
         "runs_finished": sum(tally.outcomes.values()),
@@ -482,6 +584,17 @@ def figures_table(figures: dict[str, Any]) -> Table:
         ("live points received", str(figures["points"])),
         ("autosave p95 < 100 ms, no errors", "yes" if figures["target_met"] else "NO"),
     ]
+    if "honest_autosave_ms" in figures:
+        for phase, values in figures["honest_autosave_ms"].items():
+            shown = " / ".join(milliseconds(values[name]) for name in ("p50", "p95", "p99"))
+            rows.append((f"honest autosave p50/p95/p99 {phase.replace('_', ' ')}", shown))
+        rows.append(("p95 with / without the hostile client", str(figures["hostile_p95_ratio"])))
+        rows.append(
+            (
+                "hostile client's answers",
+                ", ".join(f"{k}: {v}" for k, v in figures["hostile_answers"].items()),
+            )
+        )
     for row in rows:
         table.add_row(*row)
     return table

@@ -40,3 +40,20 @@ def test_percentiles_are_nearest_rank() -> None:
     assert [load.percentile(values, p) for p in (50, 95, 99, 100)] == [50.0, 95.0, 99.0, 100.0]
     assert load.percentile([], 95) is None
     assert load.percentile([7.0], 50) == 7.0
+
+
+@pytest.mark.integration
+@pytest.mark.skipif(shutil.which("bwrap") is None, reason="bubblewrap is not installed")
+def test_with_a_hostile_client_both_phases_are_measured_and_its_excess_is_refused(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(load, "RUN_EVERY", 4.0)
+    figures = load.run_load_benchmark(participants=3, seconds=6, hostile=True, log=quiet)
+    phases = figures["honest_autosave_ms"]
+    assert set(phases) == {"without_hostile", "with_hostile"}
+    assert all(phase["p50"] is not None for phase in phases.values()), "both phases autosave"
+    assert figures["errors"] == {} and figures["errors_without_hostile"] == {}, "honest ones are served"
+    answers = figures["hostile_answers"]
+    assert answers.get("429", 0) > 0, "the hostile client's bursts are cut"
+    assert answers.get("stream 429", 0) > 0, "and its extra live curves refused"
+    assert figures["hostile_p95_ratio"] is None or figures["hostile_p95_ratio"] > 0
