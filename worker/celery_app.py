@@ -39,6 +39,7 @@ def _prepare_pool_process(**_: Any) -> None:
 
 @worker_ready.connect
 def _start_sweeping(**_: Any) -> None:
+    _beat()  # before Celery says "ready": from then on the web side starts runs
     threading.Thread(target=_sweep_forever, name="sasslab-sweep", daemon=True).start()
 
 
@@ -82,7 +83,6 @@ def _sweep_forever() -> None:
     # The heartbeat comes with the sweep, a few times within WORKER_SILENT_AFTER_SECONDS.
     settings = get_settings()
     interval = min(SWEEP_SECONDS, settings.stale_after_seconds / 2, settings.worker_silent_after_seconds / 4)
-    _beat()
     while not _stop_sweeping.wait(interval):
         _beat()
         try:
