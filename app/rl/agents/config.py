@@ -100,6 +100,10 @@ class PursuitOptions:
 
     double_update_after_capture: bool = False
     """Study code: when predator 1 captures, predator 2's update is applied twice."""
+    study_timing: bool = False
+    """Study code: each predator moves with the action it chose right after its own previous
+    move, and learns from the state just before its move to the state just after it
+    (STUDY.md section 7); off, both choose from the iteration's start and learn over it."""
 
 
 @dataclass(frozen=True)

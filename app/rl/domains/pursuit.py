@@ -164,7 +164,8 @@ class PursuitEnv:
     """Gymnasium-style environment for the two predators (a parallel two-agent step).
 
     ``step((a1, a2))`` returns both observations, the shared reward, and the usual flags.
-    ``info["captured_by"]`` names the predator (1 or 2) that caught the prey.
+    ``info["captured_by"]`` names the predator (1 or 2) that caught the prey. ``move_prey``
+    and ``move_predator`` play the same iteration move by move (``step`` is the two in turn).
     Randomness comes only from the generator: placement at reset (prey, predator 1,
     predator 2, redrawn until distinct), then per step the prey's draws.
     """
@@ -200,25 +201,50 @@ class PursuitEnv:
         p1, p2 = self.predators
         return observe(p1, p2, self.prey), observe(p2, p1, self.prey)
 
+    def observation(self, predator: int) -> State:
+        """One predator's state (0: predator 1, 1: predator 2)."""
+        return observe(self.predators[predator], self.predators[1 - predator], self.prey)
+
+    def move_prey(self) -> None:
+        """Start an iteration: the prey moves (drawing its numbers), and the iteration counts.
+
+        With ``move_predator`` this plays an iteration piece by piece, for learners that
+        observe and choose between the moves (the study's decision timing).
+        """
+        p1, p2 = self.predators
+        self.prey = prey_target(self.prey, prey_action(self.prey, p1, p2, self.rng), p1, p2)
+        self.iterations += 1
+
+    def move_predator(self, predator: int, action: int) -> bool:
+        """One predator (0 or 1) moves after the prey; True if it caught the prey."""
+        if action not in ACTIONS:
+            raise ValueError(f"action must be in {ACTIONS}, got {action!r}")
+        target = moved(self.predators[predator], action)
+        if target == self.prey:
+            self.predators[predator] = target
+            return True
+        if target != self.predators[1 - predator]:
+            self.predators[predator] = target
+        return False
+
+    @property
+    def out_of_time(self) -> bool:
+        """Whether the iteration cap is reached (the episode is truncated unless it just ended)."""
+        return self.iterations >= self.max_iterations
+
     def step(self, actions: tuple[int, int]) -> tuple[tuple[State, State], float, bool, bool, dict[str, Any]]:
         """Prey, predator 1, predator 2 move in turn; a capture ends the iteration."""
         for action in actions:
             if action not in ACTIONS:
                 raise ValueError(f"actions must be in {ACTIONS}, got {actions!r}")
-        p1, p2 = self.predators
-        self.prey = prey_target(self.prey, prey_action(self.prey, p1, p2, self.rng), p1, p2)
+        self.move_prey()
         captured_by = 0
         for i, action in enumerate(actions):
-            target = moved(self.predators[i], action)
-            if target == self.prey:
+            if self.move_predator(i, action):
                 captured_by = i + 1
-                self.predators[i] = target
                 break
-            if target != self.predators[1 - i]:
-                self.predators[i] = target
-        self.iterations += 1
         terminated = captured_by > 0
-        truncated = not terminated and self.iterations >= self.max_iterations
+        truncated = not terminated and self.out_of_time
         reward = 1.0 if terminated else 0.0
         info = {"captured_by": captured_by}
         return self.observations(), reward, terminated, truncated, info

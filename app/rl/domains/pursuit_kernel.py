@@ -1,8 +1,10 @@
 """Compiled pursuit: the same rules as ``pursuit.py``, drawing the same random numbers.
 
-Two learners (one per predator) share one hook cache. ``ep`` (EPISODE_SLOTS) holds the
-episode in progress so a call can stop between iterations and the next call goes on exactly
-there; ``opts`` are the study options (OPTION_SLOTS).
+Two learners (one per predator) share one hook cache. By default both predators choose
+from the iteration's start and learn over the whole iteration; with the study_timing option
+each learns over its own move and chooses right after it (``study_iteration``). ``ep``
+(EPISODE_SLOTS) holds the episode in progress so a call can stop between iterations and the
+next call goes on exactly there; ``opts`` are the study options (OPTION_SLOTS).
 """
 
 from __future__ import annotations
@@ -62,9 +64,10 @@ ACTION_1 = EPISODE_SLOTS.index("action_1")
 ACTION_2 = EPISODE_SLOTS.index("action_2")
 EP_SIZE = EPISODE_SLOTS.size
 
-OPTION_SLOTS = Slots(np.int64, ("double_update_after_capture",))
+OPTION_SLOTS = Slots(np.int64, ("double_update_after_capture", "study_timing"))
 """The study options the loop reads, named as in PursuitOptions."""
 O_DOUBLE_UPDATE = OPTION_SLOTS.index("double_update_after_capture")
+O_STUDY_TIMING = OPTION_SLOTS.index("study_timing")
 N_ACT = 5
 DX = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 DY = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
@@ -196,6 +199,59 @@ def next_action(learner, cache, cfg, par, s2, eps, learning, rng, vals, rows, cb
     return action
 
 
+@hot
+def end_game(ep, l1, l2, results, done):  # type: ignore[no-untyped-def]
+    """Record the game's iterations and drop both learners' traces; the games now ended."""
+    results[done] = ep[ITERATION]
+    ep[IN_GAME] = 0
+    clear_traces(l1)
+    clear_traces(l2)
+    return done + 1
+
+
+@hot
+def study_iteration(ep, l1, l2, cache, cfg, par, opts, cbs, rng, eps, learning, vals, rows):  # type: ignore[no-untyped-def]
+    """One iteration with the study's decision timing; the predator that captured (1 or 2),
+    0, or -1 if a hook failed.
+
+    The prey moves; then each predator in turn moves with its pending action, learns from
+    the state just before its move to the state just after it, and at once chooses its next
+    action there (Watkins's trace rule follows its own choice). A capture ends the
+    iteration: the other predator learns +1, terminal, for its pending action from the
+    state it sees then (twice after predator 1's capture with double_update_after_capture).
+    """
+    ep[PREY_X], ep[PREY_Y] = prey_target(ep, prey_action(ep, rng))
+    ep[ITERATION] += 1
+    for turn in range(2):
+        me, other, slot = (P1_X, P2_X, ACTION_1) if turn == 0 else (P2_X, P1_X, ACTION_2)
+        learner, partner = (l1, l2) if turn == 0 else (l2, l1)
+        s, a = encode(ep, me, other), ep[slot]
+        caught = move_predator(ep, me, other, a)
+        s2 = encode(ep, me, other)
+        if cfg[C_MODE] == RAW:  # the row's load overlaps the shaping and the update's start
+            prefetch_row(learner.q, s2)
+        if learning:
+            reward = 1.0 if caught else 0.0
+            if learn(learner, cache, cfg, par, s, a, reward, s2, caught, vals, rows, cbs) != OK:
+                return -1
+        if caught:
+            if learning:
+                waiting = encode(ep, other, me)
+                times = 2 if turn == 0 and opts[O_DOUBLE_UPDATE] else 1
+                partner_action = ep[ACTION_2] if turn == 0 else ep[ACTION_1]
+                for _ in range(times):
+                    status = learn(
+                        partner, cache, cfg, par, waiting, partner_action, 1.0, waiting, True, vals, rows, cbs
+                    )
+                    if status != OK:
+                        return -1
+            return turn + 1
+        ep[slot] = next_action(learner, cache, cfg, par, s2, eps, learning, rng, vals, rows, cbs)
+        if ep[slot] < 0:
+            return -1
+    return 0
+
+
 @top
 def play(n_games, learning, ep, l1, l2, cache, cfg, par, opts, cbs, rng, results, stats, vals, rows):  # type: ignore[no-untyped-def]
     """Play until ``n_games`` end (learning or greedy); (status, games ended).
@@ -214,6 +270,14 @@ def play(n_games, learning, ep, l1, l2, cache, cfg, par, opts, cbs, rng, results
             if ep[ACTION_1] < 0 or ep[ACTION_2] < 0:
                 return FAILED, done
             ep[IN_GAME] = 1
+        if opts[O_STUDY_TIMING]:
+            captured = study_iteration(ep, l1, l2, cache, cfg, par, opts, cbs, rng, eps, learning, vals, rows)
+            if captured < 0:
+                return FAILED, done
+            stats[S_STEPS] += 1
+            if captured > 0 or ep[ITERATION] >= MAX_ITERATIONS:
+                done = end_game(ep, l1, l2, results, done)
+            continue
         s1, s2 = encode(ep, P1_X, P2_X), encode(ep, P2_X, P1_X)
         a1, a2 = ep[ACTION_1], ep[ACTION_2]
         captured = step(ep, a1, a2, rng)
@@ -232,11 +296,7 @@ def play(n_games, learning, ep, l1, l2, cache, cfg, par, opts, cbs, rng, results
                 if learn(l2, cache, cfg, par, s2, a2, reward, n2, terminal, vals, rows, cbs) != OK:
                     return FAILED, done
         if terminal or ep[ITERATION] >= MAX_ITERATIONS:
-            results[done] = ep[ITERATION]
-            done += 1
-            ep[IN_GAME] = 0
-            clear_traces(l1)
-            clear_traces(l2)
+            done = end_game(ep, l1, l2, results, done)
             continue
         ep[ACTION_1] = next_action(l1, cache, cfg, par, n1, eps, learning, rng, vals, rows, cbs)
         ep[ACTION_2] = next_action(l2, cache, cfg, par, n2, eps, learning, rng, vals, rows, cbs)

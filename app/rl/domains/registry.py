@@ -78,7 +78,10 @@ def soccer_options(options: SoccerOptions) -> np.ndarray:
 
 def pursuit_options(options: PursuitOptions) -> np.ndarray:
     """The compiled loop's option flags."""
-    return pursuit_kernel.OPTION_SLOTS.pack(double_update_after_capture=options.double_update_after_capture)
+    return pursuit_kernel.OPTION_SLOTS.pack(
+        double_update_after_capture=options.double_update_after_capture,
+        study_timing=options.study_timing,
+    )
 
 
 SOCCER = DomainSpec(
