@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -226,17 +227,37 @@ def write_json(path: Path | None, payload: dict[str, Any]) -> None:
     "--out", type=click.Path(file_okay=False, path_type=Path), default=ASSETS / "baselines", show_default=True
 )
 def baselines(seed: int, repetitions: int, out: Path) -> None:
-    """Run the Q baseline of each domain's participant test and store its curve."""
+    """Run the Q baseline of each domain's participant test, and of every bundled study
+    group's options, and store its curve."""
     out.mkdir(parents=True, exist_ok=True)
-    for name in ("soccer", "pursuit"):
-        domain = get_domain(name)
-        request = RunRequest(domain.id, "Q", seed=seed, repetitions=repetitions)
+    for filename, (domain_id, procedure, options) in baseline_variants().items():
+        request = RunRequest(
+            domain_id, "Q", procedure=procedure, seed=seed, repetitions=repetitions, options=options
+        )
         payload = run_with_progress(request, "agent.py")
         for key in ("type", "curves"):
             payload.pop(key)
-        target = out / f"{domain.id}-test.json"
+        target = out / filename
         target.write_text(json.dumps(payload, indent=2) + "\n")
         console.print(f"{target}: average {payload['average']:.4f}, asymptotic {payload['asymptotic']:.4f}")
+
+
+def baseline_variants() -> dict[str, tuple[str, str, dict[str, bool]]]:
+    """Each baseline file's (domain, procedure, options): every domain's defaults, then each
+    bundled study group's options (the editor picks a group's file by the same name)."""
+    from app.editor.service import baseline_name
+
+    wanted = [(get_domain(name).id, "test", {}) for name in ("soccer", "pursuit")]
+    for path in sorted((ASSETS / "studies").glob("*.toml")):
+        study = tomllib.loads(path.read_text())
+        test = study.get("procedures", {}).get("test", "test")
+        wanted += [
+            (group["domain"], test, dict(group.get("options", {}))) for group in study.get("groups", [])
+        ]
+    variants: dict[str, tuple[str, str, dict[str, bool]]] = {}
+    for variant in wanted:  # the first of those that share a file: the defaults' own
+        variants.setdefault(baseline_name(*variant), variant)
+    return variants
 
 
 @main.command()

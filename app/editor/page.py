@@ -63,7 +63,7 @@ def editor_data(
         "paused": session.paused_at is not None,
         "lower_is_better": domain.lower_is_better,
         "score_label": domain.score_name,
-        "baseline": service.baseline_curve(domain.id, study.procedures.test),
+        "baseline": service.baseline_curve(domain.id, study.procedures.test, group.options),
         "runs": finished,
         "active_run": service.active_run_id(db, session.id),
         "max_code_bytes": max_code_bytes,

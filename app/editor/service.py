@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import logging
 import random
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from datetime import datetime, timedelta
 from functools import cache
 from pathlib import Path
@@ -444,10 +444,27 @@ def require_reason(reason: str) -> None:
         raise ValueError("Give a reason: it goes into the audit log.")
 
 
+def baseline_name(domain_id: str, procedure: str, options: dict[str, bool] | None = None) -> str:
+    """The baseline file of a domain, procedure and study options: the options that differ
+    from the domain's defaults are in the name (``pursuit-v1-test-study_timing.json``;
+    ``no_`` before an option that is on by default and switched off)."""
+    defaults = asdict(get_domain(domain_id).default_options())
+    changed = sorted(name for name, value in (options or {}).items() if defaults.get(name) != value)
+    parts = [name if (options or {})[name] else f"no_{name}" for name in changed]
+    return "-".join([domain_id, procedure, *parts]) + ".json"
+
+
+def baseline_curve(
+    domain_id: str, procedure: str, options: dict[str, bool] | None = None
+) -> dict[str, list[float]]:
+    """The baseline Q agent's curve for a test procedure and a group's options (study assets)."""
+    return _baseline_curve(baseline_name(domain_id, procedure, options))
+
+
 @cache
-def baseline_curve(domain_id: str, procedure: str) -> dict[str, list[float]]:
-    """The baseline Q agent's curve for the test procedure, from the study assets."""
-    path = BASELINES_DIR / f"{domain_id}-{procedure}.json"
+def _baseline_curve(filename: str) -> dict[str, list[float]]:
+    """A baseline file's curve (none if the file is missing)."""
+    path = BASELINES_DIR / filename
     if not path.exists():
         return {"games": [], "score": []}
     batches = json.loads(path.read_text())["batches"]

@@ -160,6 +160,30 @@ def test_pursuit_kernel_matches_the_environment():
     assert captures[1] > 5 and captures[2] > 5, captures
 
 
+def test_pursuit_moves_one_by_one_are_the_step():
+    for seed in range(40):
+        whole, pieces = pursuit.PursuitEnv(), pursuit.PursuitEnv()
+        whole.reset(rng=np.random.default_rng(seed))
+        pieces.reset(rng=np.random.default_rng(seed))
+        actions = np.random.default_rng(90_000 + seed)
+        for _ in range(300):
+            a1 = chase(whole.predators[0], whole.prey, actions)
+            a2 = chase(whole.predators[1], whole.prey, actions)
+            _, _, terminated, _, info = whole.step((a1, a2))
+            pieces.move_prey()
+            captured_by = 1 if pieces.move_predator(0, a1) else 2 if pieces.move_predator(1, a2) else 0
+            assert (pieces.prey, pieces.predators, pieces.iterations) == (
+                whole.prey,
+                whole.predators,
+                whole.iterations,
+            )
+            assert captured_by == info["captured_by"]
+            assert (pieces.observation(0), pieces.observation(1)) == whole.observations()
+            if terminated:
+                break
+        assert whole.rng.random() == pieces.rng.random()
+
+
 def test_pursuit_kernel_prey_matches_on_crowded_boards():
     gen = np.random.default_rng(1)
     ep = np.zeros(pk.EP_SIZE, dtype=np.int64)
@@ -184,6 +208,7 @@ def test_pursuit_kernel_prey_matches_on_crowded_boards():
 
 SOCCER_Q = AgentSpec("Q", SOCCER_LEARNER, SoccerOptions())
 PURSUIT_Q = AgentSpec("Q", PURSUIT_LEARNER, PursuitOptions())
+PURSUIT_TIMED = AgentSpec("Q", PURSUIT_LEARNER, PursuitOptions(study_timing=True))
 SIMILAR = """
 def similar(state, action):
     me_x, me_y, opp_x, opp_y, ball = state
@@ -212,6 +237,7 @@ def curve(domain, spec, procedure, seed, hooks=None, repetitions=None):
         ),
         (PURSUIT, PURSUIT_Q, Procedure(name="t", train_games=20, batch_games=10, test_games=0)),
         (PURSUIT, PURSUIT_Q, Procedure(name="t", train_games=10, batch_games=5, test_games=5)),
+        (PURSUIT, PURSUIT_TIMED, Procedure(name="t", train_games=10, batch_games=5, test_games=5)),
     ],
 )
 def test_run_is_reproducible_for_a_seed(domain, spec, procedure):
@@ -244,7 +270,10 @@ def test_repetitions_do_not_depend_on_the_count():
     assert len(three.curves) == 3 and three.curves[1] != three.curves[2]
 
 
-@pytest.mark.parametrize(("domain", "spec", "games"), [(SOCCER, SOCCER_Q, 300), (PURSUIT, PURSUIT_Q, 15)])
+@pytest.mark.parametrize(
+    ("domain", "spec", "games"),
+    [(SOCCER, SOCCER_Q, 300), (PURSUIT, PURSUIT_Q, 15), (PURSUIT, PURSUIT_TIMED, 15)],
+)
 def test_trainer_tables_are_identical_for_a_seed(domain, spec, games):
     a = Trainer(domain, spec, None, np.random.default_rng(21))
     b = Trainer(domain, spec, None, np.random.default_rng(21))
@@ -268,3 +297,11 @@ def test_pursuit_results_respect_the_cap():
     results = trainer.play(3, learning=False)
     assert results.tolist() == [pursuit.MAX_ITERATIONS] * 3
     assert trainer.env_steps == 3 * pursuit.MAX_ITERATIONS
+
+
+def test_study_timing_learns_otherwise_from_the_same_numbers():
+    plain = Trainer(PURSUIT, PURSUIT_Q, None, np.random.default_rng(4))
+    timed = Trainer(PURSUIT, PURSUIT_TIMED, None, np.random.default_rng(4))
+    plain.play(10, learning=True)
+    timed.play(10, learning=True)
+    assert not np.array_equal(plain.learners[0].q, timed.learners[0].q)
