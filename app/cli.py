@@ -247,14 +247,15 @@ def baseline_variants() -> dict[str, tuple[str, str, dict[str, bool]]]:
     bundled study group's options (the editor picks a group's file by the same name)."""
     from app.editor.service import baseline_name
 
-    wanted = [(get_domain(name).id, "test", {}) for name in ("soccer", "pursuit")]
+    Variant = tuple[str, str, dict[str, bool]]
+    wanted: list[Variant] = [(get_domain(name).id, "test", {}) for name in ("soccer", "pursuit")]
     for path in sorted((ASSETS / "studies").glob("*.toml")):
         study = tomllib.loads(path.read_text())
         test = study.get("procedures", {}).get("test", "test")
         wanted += [
             (group["domain"], test, dict(group.get("options", {}))) for group in study.get("groups", [])
         ]
-    variants: dict[str, tuple[str, str, dict[str, bool]]] = {}
+    variants: dict[str, Variant] = {}
     for variant in wanted:  # the first of those that share a file: the defaults' own
         variants.setdefault(baseline_name(*variant), variant)
     return variants
