@@ -7,11 +7,20 @@ import time
 import numpy as np
 
 from app.rl.agents.config import AgentSpec
+from app.rl.agents.jit import cache_dir
 from app.rl.agents.tables import RAW, grown, new_cache
 from app.rl.domains.registry import DOMAINS
 from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks
 from app.rl.native import compile_hooks
+
+WARM_MARK = "warm"
+"""The file warm_all leaves in the cache folder of the engine version it compiled."""
+
+
+def is_warm() -> bool:
+    """Whether warm_all has filled this engine version's compile cache (sandboxed runs only read it)."""
+    return (cache_dir() / WARM_MARK).is_file()
 
 
 def warm_all() -> float:
@@ -26,7 +35,15 @@ def warm_all() -> float:
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
     warm_native()
+    mark_warm()
     return time.perf_counter() - started
+
+
+def mark_warm() -> None:
+    """Record that the cache is full: only after every path compiled, so a killed warm-up is redone."""
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / WARM_MARK).touch()
 
 
 def warm_native() -> None:
