@@ -192,11 +192,11 @@ class Hooks:
         code: CodeType | None = getattr(function, "__code__", None)
         if function is None or code is None:
             return None
+        if code.co_flags & (inspect.CO_GENERATOR | inspect.CO_ASYNC_GENERATOR):
+            return code.co_firstlineno  # items come from yields, not from a return
         lines = return_lines(code)
         if len(lines) == 1:
             return lines.pop()
-        if code.co_flags & (inspect.CO_GENERATOR | inspect.CO_ASYNC_GENERATOR):
-            return code.co_firstlineno  # items come from yields, not from a return
         return traced_return_line(function, code, self.last_args) or code.co_firstlineno
 
     def _bad(self, kind: str, name: str, message: str, value: object) -> HookError:
