@@ -14,6 +14,7 @@ import pytest
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session
 
+from app.core.config import get_settings
 from app.core.db import make_engine, make_session_factory, scratch_database, upgrade
 from app.models import Base
 
@@ -33,6 +34,9 @@ def pytest_configure(config: pytest.Config) -> None:
     )
     config.addinivalue_line(
         "markers", "integration: starts real worker processes, brokers (embedded and Redis) and databases"
+    )
+    config.addinivalue_line(
+        "markers", "slow: takes minutes (compiles the whole engine); runs only with SASSLAB_SLOW_TESTS=1"
     )
 
 
@@ -77,3 +81,25 @@ def db(engine: Engine) -> Iterator[Session]:
         with engine.begin() as connection:
             for table in reversed(Base.metadata.sorted_tables):
                 connection.execute(table.delete())
+
+
+SETTINGS_ENV = (
+    "DATABASE_URL",
+    "REDIS_URL",
+    "SASSLAB_DATA_DIR",
+    "SASSLAB_DEV_ALLOW_UNSANDBOXED",
+    "WORKER_CONCURRENCY",
+    "STALE_AFTER_SECONDS",
+    "MAX_ATTEMPTS",
+    "REQUEUE_QUEUED_AFTER_SECONDS",
+)
+
+
+@pytest.fixture
+def clean_settings(monkeypatch: pytest.MonkeyPatch) -> Iterator[pytest.MonkeyPatch]:
+    """No platform variables in the environment, and get_settings re-read before and after."""
+    for name in SETTINGS_ENV:
+        monkeypatch.delenv(name, raising=False)
+    get_settings.cache_clear()
+    yield monkeypatch
+    get_settings.cache_clear()

@@ -17,8 +17,8 @@ import uvicorn
 from sqlalchemy import select
 
 from app.models import LikertAnswer, TlxResponse
-from tests.web import enrol_committed, load_bundled, make_app, web_settings
-from tests.worker.cluster import Cluster, cluster, free_port, wait_until
+from tests.fixtures.cluster import Cluster, cluster, free_port, wait_until
+from tests.fixtures.web import enrol_committed, load_bundled, make_app, web_settings
 
 playwright_api = pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]

@@ -15,8 +15,8 @@ from sqlalchemy import select
 from app.core.db import utcnow
 from app.main import sweep_deadlines
 from app.models import StudySession, Submission, TlxResponse
-from tests.web import Bot, enrol_committed, load_bundled, make_app, web_settings
-from tests.worker.cluster import Cluster, cluster
+from tests.fixtures.cluster import Cluster, cluster
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox]
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"

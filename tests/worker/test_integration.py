@@ -21,8 +21,8 @@ from app.models import Evaluation, Run
 from app.rl.limits import limits_for
 from app.rl.runs import RunRequest, stream
 from app.runs import service
-from tests.app.factories import make_session
-from tests.worker.cluster import SASSLAB, Cluster, Redis, children, cluster, wait_until
+from tests.fixtures.cluster import SASSLAB, Cluster, Redis, children, cluster, wait_until
+from tests.fixtures.runs import make_session
 
 pytestmark = [
     pytest.mark.db,

@@ -13,7 +13,7 @@ from app.core.errors import Conflict
 from app.editor import service
 from app.models import AuditEvent, SessionStatus, StudySession
 from app.participation.service import submit_due_sessions
-from tests.web import enrol_committed, load_bundled
+from tests.fixtures.web import enrol_committed, load_bundled
 
 pytestmark = pytest.mark.db
 

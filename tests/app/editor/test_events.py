@@ -18,7 +18,7 @@ from app.models import Run, RunBatch, RunStatus, StudySession
 from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
 from app.runs.service import create_test_run
-from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 pytestmark = pytest.mark.db
 

@@ -12,7 +12,7 @@ from app.models import Page, Participant, StudySession, Submission
 from app.participation.service import advance, submit_session
 from app.studies.schemas import StudyFile
 from app.studies.service import study_of
-from tests.web import enrol_committed, load_bundled
+from tests.fixtures.web import enrol_committed, load_bundled
 
 pytestmark = pytest.mark.db
 

@@ -19,8 +19,8 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory
 from app.models import StudySession
-from tests.app.factories import worker_beating
-from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
+from tests.fixtures.runs import worker_beating
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 MakeApp = Callable[..., FastAPI]
 

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from app.models import Base, Demographics, Page, Participant, Run, RunStatus, StudySession, Submission
 from tests.app.hardening.conftest import MakeApp, in_editor, with_worker
-from tests.web import Bot, enrol_committed, load_bundled
+from tests.fixtures.web import Bot, enrol_committed, load_bundled
 
 pytestmark = pytest.mark.db
 FUZZ = settings(

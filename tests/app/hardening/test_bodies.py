@@ -11,7 +11,7 @@ from fastapi import FastAPI
 from sqlalchemy.orm import Session
 
 from tests.app.hardening.conftest import in_editor, served
-from tests.web import Bot
+from tests.fixtures.web import Bot
 
 pytestmark = pytest.mark.db
 MIB = 1 << 20

@@ -17,7 +17,7 @@ from app.rl.limits import limits_for
 from app.rl.runs import RunRequest
 from app.runs.service import create_test_run
 from tests.app.hardening.conftest import MakeApp, in_editor, served
-from tests.web import Bot
+from tests.fixtures.web import Bot
 
 pytestmark = pytest.mark.db
 BURST = 60

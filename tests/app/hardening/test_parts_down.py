@@ -16,7 +16,7 @@ from app.main import sweep_deadlines
 from app.models import Run, RunStatus, WorkerHeartbeat
 from app.runs.service import NO_WORKER, beat, forget_worker, workers_alive
 from tests.app.hardening.conftest import in_editor, with_worker
-from tests.web import Bot
+from tests.fixtures.web import Bot
 
 pytestmark = pytest.mark.db
 

@@ -19,7 +19,7 @@ from app.core.db import make_engine
 from app.researchers import service as researchers
 from app.serve import proxy_options
 from tests.app.hardening.conftest import MakeApp, in_editor, served
-from tests.web import Bot, enrol_committed, load_bundled, web_settings
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, web_settings
 
 
 @pytest.mark.db

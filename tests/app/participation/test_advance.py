@@ -12,7 +12,7 @@ from app.core.db import utcnow
 from app.models import Page, Participant, SessionStatus, StudySession, StudyVersion
 from app.participation import service
 from app.studies.service import load_study, study_of
-from tests.web import enrol_committed
+from tests.fixtures.web import enrol_committed
 
 pytestmark = pytest.mark.db
 

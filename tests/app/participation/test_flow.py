@@ -33,8 +33,8 @@ from app.participation import flow
 from app.participation.service import Enrolment, withdraw
 from app.studies.schemas import STUDIES_DIR
 from app.studies.service import load_study
-from tests.app.factories import worker_beating
-from tests.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
+from tests.fixtures.runs import worker_beating
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, private_broker, web_settings
 
 pytestmark = pytest.mark.db
 

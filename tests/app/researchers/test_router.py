@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 from app.core.db import make_session_factory
 from app.models import Role
 from app.researchers.service import create_researcher
-from tests.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
 pytestmark = pytest.mark.db
 

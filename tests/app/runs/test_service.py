@@ -26,7 +26,7 @@ from app.rl.runs import RunRequest
 from app.rl.version import engine_version
 from app.runs import service
 from app.runs.service import Claim, Ending
-from tests.app.factories import make_session, make_submission
+from tests.fixtures.runs import make_session, make_submission
 
 pytestmark = pytest.mark.db
 

@@ -17,7 +17,7 @@ from sqlalchemy.exc import IntegrityError
 from app.core.config import get_settings
 from app.core.db import alembic_config, make_engine, make_session_factory, upgrade
 from app.models import Base, Participant, Run, StudySession
-from tests.app.factories import make_batch, make_run, make_session
+from tests.fixtures.runs import make_batch, make_run, make_session
 
 pytestmark = pytest.mark.db
 

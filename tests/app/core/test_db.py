@@ -9,7 +9,7 @@ import pytest
 from sqlalchemy import Engine
 
 from app.core.db import make_engine, make_session_factory, utcnow
-from tests.app.factories import make_run
+from tests.fixtures.runs import make_run
 
 
 def pragma(engine: Engine, name: str) -> object:

@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session, selectinload
 
 from app.core.db import make_session_factory
 from app.models import Evaluation, Page, Participant, Run, RunBatch, RunStatus, StudySession
-from tests.app.factories import make_batch, make_evaluation, make_run, make_session
+from tests.fixtures.runs import make_batch, make_evaluation, make_run, make_session
 
 pytestmark = pytest.mark.db
 
