@@ -7,12 +7,10 @@ Every ratio is measured in the same run, on one core. Run ``sasslab bench`` (or 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 from app.rl.agents.config import AgentSpec
@@ -21,7 +19,6 @@ from app.rl.engine import native_hooks
 from app.rl.hooks import Hooks, load_hooks
 from app.rl.training import Procedure, RunResult, get_procedure, run_procedure
 from benchmarks import reference
-from benchmarks.agents import compare_agents
 
 SOCCER_SIMILAR = '''
 from app.rl.domains.soccer import in_bounds, mirror, mirror_action
@@ -238,17 +235,6 @@ def evaluation_figures(log: Log) -> dict[str, Any]:
     }
 
 
-def reference_agent_figures(quick: bool, log: Log) -> dict[str, Any]:
-    """The reference agents' participant tests, each in a fresh process (its compile wait
-    included); beside an older engine's when SASSLAB_BENCH_BEFORE names its checkout."""
-    before = os.environ.get("SASSLAB_BENCH_BEFORE")
-    if quick:
-        return {}
-    return compare_agents(
-        Path(before) if before else None, rounds=int(os.environ.get("SASSLAB_BENCH_ROUNDS", "1")), log=log
-    )
-
-
 def run_benchmarks(quick: bool = False, evaluation: bool = False, log: Log = print) -> dict[str, Any]:
     """Every figure of the README's benchmark table."""
     started = time.perf_counter()
@@ -259,6 +245,5 @@ def run_benchmarks(quick: bool = False, evaluation: bool = False, log: Log = pri
     }
     if evaluation:
         figures["pursuit_evaluation"] = evaluation_figures(log)
-    figures["reference_agents"] = reference_agent_figures(quick, log)
     figures["seconds"] = time.perf_counter() - started
     return figures

@@ -18,7 +18,6 @@ from app.rl.agents.kernels import (
     CALLBACK_SLOTS,
     CB_SHAPING,
     CB_SIMILAR,
-    CB_TILES,
     CONFIG_SLOTS,
     FAILED,
     GROW,
@@ -100,12 +99,8 @@ class Bridge:
                 self.shaping(s, a, s2)
             elif which == CB_SIMILAR:
                 self.similar(s, a)
-            elif which == CB_TILES:
-                self.tiles(s)
         except HookError as error:
             return error
-        if which == CB_TILES and a == 1:  # the loop numbered more keys than there is room for
-            return self._too_many_tiles()
         return HookError(
             "internal",
             "internal error: a compiled participant function failed "
@@ -147,19 +142,15 @@ class Bridge:
             )
         rows = {self.tile_ids.setdefault(key, len(self.tile_ids)) for key in keys}
         if len(self.tile_ids) > TILE_CAPACITY:
-            raise self._too_many_tiles()
+            raise HookError(
+                "limit",
+                f"tiles used more than {TILE_CAPACITY} distinct tiles",
+                "tiles",
+                self._hooks()._def_line("tiles"),
+            )
         for i, row in enumerate(sorted(rows)):
             self.scratch_key[i] = row
         return len(rows)
-
-    def _too_many_tiles(self) -> HookError:
-        """The error of a ``tiles`` that used more distinct keys than the weights have rows."""
-        return HookError(
-            "limit",
-            f"tiles used more than {TILE_CAPACITY} distinct tiles",
-            "tiles",
-            self._hooks()._def_line("tiles"),
-        )
 
     def shaping(self, s: int, a: int, s2: int) -> float:
         """The shaping reward of a transition given by state indices."""
@@ -240,13 +231,11 @@ class Trainer:
         direct_similar = (
             "similar" in compiled and mode == RAW and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE
         )
-        native_tiles = "tiles" in compiled and mode == TILES
         self.cache = new_cache(
             domain.n_states,
             mode,
             shaping=features.uses_shaping and not direct_shaping,
             similar=features.uses_similar and not direct_similar,
-            native_tiles=native_tiles,
         )
         rows = TILE_CAPACITY if mode == TILES else domain.n_states
         self.learners = [new_learner(rows, domain.n_actions, spec.learner) for _ in range(domain.learners)]
@@ -260,7 +249,6 @@ class Trainer:
             states=domain.n_states,
             direct_shaping=direct_shaping,
             direct_similar=direct_similar,
-            native_tiles=native_tiles,
         )
         self.par = learner_parameters(spec.learner)
         self.opts = domain.options_array(spec.options)

@@ -31,22 +31,12 @@ import numpy as np
 from numba import types as nbt
 
 from app.rl.agents.jit import loop
-from app.rl.agents.tables import (
-    FAULT,
-    FAULT_FAILED,
-    MAX_KEY_WORDS,
-    MAX_PAIRS,
-    MAX_TILES,
-    SCALAR_KEY,
-    SCRATCH_KEY,
-    SCRATCH_SIGMA,
-    SCRATCH_WORDS,
-)
+from app.rl.agents.tables import FAULT, FAULT_FAILED, MAX_PAIRS, SCRATCH_KEY, SCRATCH_SIGMA
 from app.rl.domains import pursuit, soccer
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import Hooks, pair_keys
 
-NATIVE_HOOKS = ("shaping", "similar", "tiles")
+NATIVE_HOOKS = ("shaping", "similar")
 SAMPLE = 64
 DOMAIN_MODULES = {soccer.__name__, pursuit.__name__}
 
@@ -89,23 +79,13 @@ def compile_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
 def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec) -> Any:
     """The numba cfunc for hook ``name`` (compiles the participant's code)."""
     function = hooks.function(name)
-    if name == "shaping":
-        jitted = jit_tree(as_rewritten(function, (), {}), hooks.filename, {})
-        return shaping_wrapper(jitted, NATIVE_CODECS[domain.id].decode)
-    if name == "tiles":
-        jitted = jit_tree(as_rewritten(function, (TuplesToLists(),), {}), hooks.filename, {})
-        return tiles_wrapper(jitted, NATIVE_CODECS[domain.id].decode)
-    typed = as_rewritten(function, (EmptyListsToPairs(),), {EMPTY_LIST_FACTORY: EMPTY_PAIRS[domain.id]})
+    if name == "similar" and isinstance(function, types.FunctionType):
+        function = with_typed_empty_lists(function, EMPTY_PAIRS[domain.id])
+    jitted = jit_tree(function, hooks.filename, {})
     codec = NATIVE_CODECS[domain.id]
-    jitted = jit_tree(typed, hooks.filename, {})
+    if name == "shaping":
+        return shaping_wrapper(jitted, codec.decode)
     return similar_wrapper(jitted, codec.decode, codec.encode, codec.valid, domain.n_actions)
-
-
-def as_rewritten(function: Any, transformers: tuple[ast.NodeTransformer, ...], names: dict[str, Any]) -> Any:
-    """``rewritten`` for a plain function; anything else as it is."""
-    if isinstance(function, types.FunctionType):
-        return rewritten(function, transformers, names)
-    return function
 
 
 EMPTY_LIST_FACTORY = "__sasslab_empty_pairs__"
@@ -123,47 +103,11 @@ class EmptyListsToPairs(ast.NodeTransformer):
         return ast.copy_location(call, node)
 
 
-class GeneratorArgumentsToLists(ast.NodeTransformer):
-    """Rewrites ``min(x for ...)`` (and max, sum) as ``min([x for ...])``."""
+def with_typed_empty_lists(fn: types.FunctionType, factory: Any) -> types.FunctionType:
+    """``fn`` recompiled from its source with every ``[]`` typed as a list of pairs.
 
-    def visit_Call(self, node: ast.Call) -> ast.AST:
-        """A lone generator argument of a reducing builtin becomes a list comprehension."""
-        self.generic_visit(node)
-        reducing = isinstance(node.func, ast.Name) and node.func.id in REDUCERS
-        if reducing and len(node.args) == 1 and isinstance(node.args[0], ast.GeneratorExp):
-            generator = node.args[0]
-            node.args = [ast.copy_location(ast.ListComp(generator.elt, generator.generators), generator)]
-        return node
-
-
-REDUCERS = {"min", "max", "sum"}
-"""Builtins numba takes a list for but not a generator; they read every item either way
-(unlike any and all, which stop early: a list could raise where the generator did not)."""
-
-
-class TuplesToLists(ast.NodeTransformer):
-    """Rewrites each ``tuple(x)`` as ``list(x)``."""
-
-    def visit_Call(self, node: ast.Call) -> ast.AST:
-        """``tuple(x)`` becomes ``list(x)``; other calls stay."""
-        self.generic_visit(node)
-        if isinstance(node.func, ast.Name) and node.func.id == "tuple" and len(node.args) == 1:
-            node.func = ast.copy_location(ast.Name("list", ast.Load()), node.func)
-        return node
-
-
-def rewritten(
-    fn: types.FunctionType, transformers: tuple[ast.NodeTransformer, ...], names: dict[str, Any]
-) -> types.FunctionType:
-    """``fn`` recompiled from its source through ``transformers`` (and always
-    GeneratorArgumentsToLists), with ``names`` added to its globals; the lines stay the same,
-    and ``fn`` itself where its source cannot be had.
-
-    Other rewrites make common Python compile: numba cannot type a bare ``[]`` (``return []``
-    in a branch, say), and an empty list of (state, action, sigma) tuples is what ``similar``
-    means by it; numba cannot make a tuple of a list's unknown length, and a tile key built
-    as ``tuple(key)`` is numbered by its integers alike as a list (the check against Python
-    catches a key that is not).
+    numba cannot type a bare ``[]`` (``return []`` in a branch, say); an empty list of
+    (state, action, sigma) tuples is what ``similar`` means by it. The lines stay the same.
     """
     if fn.__closure__:
         return fn
@@ -171,13 +115,10 @@ def rewritten(
         source = textwrap.dedent(inspect.getsource(fn))
     except (OSError, TypeError):
         return fn
-    tree = ast.parse(source)
-    for transformer in (GeneratorArgumentsToLists(), *transformers):
-        tree = transformer.visit(tree)
-    tree = ast.fix_missing_locations(tree)
+    tree = ast.fix_missing_locations(EmptyListsToPairs().visit(ast.parse(source)))
     ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
     namespace = dict(fn.__globals__)
-    namespace.update(names)
+    namespace[EMPTY_LIST_FACTORY] = factory
     exec(compile(tree, fn.__code__.co_filename, "exec"), namespace)
     rewritten: types.FunctionType = namespace[fn.__name__]
     return rewritten
@@ -194,10 +135,7 @@ def jit_tree(fn: Callable[..., Any], filename: str, done: dict[int, Any]) -> Any
     for global_name in referenced_names(code):
         value = namespace.get(global_name)
         if isinstance(value, types.FunctionType) and compilable_source(value, filename):
-            if id(value) not in done:
-                theirs = value.__code__.co_filename == filename
-                done[id(value)] = jit_tree(as_rewritten(value, (), {}) if theirs else value, filename, done)
-            namespace[global_name] = done[id(value)]
+            namespace[global_name] = jit_tree(value, filename, done)
         elif isinstance(value, list):
             # numba takes globals as constants and cannot freeze a list; a tuple reads the
             # same (a function that mutated a global would fail the check against Python).
@@ -259,76 +197,6 @@ def similar_wrapper(jitted: Any, decode: Any, encode: Any, valid: Any, n_actions
     return wrapper
 
 
-def tiles_wrapper(jitted: Any, decode: Any) -> Any:
-    """int64 tiles(int64 s): its keys into the scratch words; their count, -1 if too many.
-
-    The loop numbers the keys (tables.number_tiles) as the Python bridge does.
-    """
-    words_address, size = SCRATCH_WORDS.ctypes.data, SCRATCH_WORDS.size
-
-    @nb.cfunc(nbt.int64(nbt.int64), error_model="numpy")
-    def wrapper(s: int) -> int:
-        words = nb.carray(as_int64_pointer(words_address), size)
-        n = 0
-        at = 0
-        for key in jitted(decode(s)):
-            if n >= MAX_TILES:
-                return -1
-            at = put_key(words, at, key)
-            if at < 0:
-                return -1
-            n += 1
-        return n if n > 0 else -1
-
-    return wrapper
-
-
-def put_key(words: Any, at: Any, key: Any) -> Any:
-    """Write a tile key (an integer, or a tuple or list of integers) at ``words[at]``: its
-    length word (SCALAR_KEY for an integer), then its integers; where the next goes, or -1."""
-    raise NotImplementedError("compiled only")
-
-
-@nb.extending.overload(put_key)
-def _put_key(words: Any, at: Any, key: Any) -> Any:
-    """put_key for the key types numba can number exactly; other types keep Python."""
-    if isinstance(key, nbt.Integer):
-
-        def put_scalar(words: Any, at: Any, key: Any) -> Any:
-            words[at] = SCALAR_KEY
-            words[at + 1] = key
-            return at + 2
-
-        return put_scalar
-    if isinstance(key, nbt.UniTuple | nbt.List) and isinstance(key.dtype, nbt.Integer):
-
-        def put_sequence(words: Any, at: Any, key: Any) -> Any:
-            if len(key) > MAX_KEY_WORDS:
-                return -1
-            words[at] = len(key)
-            for k in range(len(key)):
-                words[at + 1 + k] = key[k]
-            return at + 1 + len(key)
-
-        return put_sequence
-    raise nb.core.errors.TypingError(f"tile keys of type {key} are numbered in Python")
-
-
-def stored_keys(n: int) -> list[Any]:
-    """The keys a compiled ``tiles`` wrote into the scratch words, as Python values."""
-    keys: list[Any] = []
-    at = 0
-    for _ in range(n):
-        length = int(SCRATCH_WORDS[at])
-        if length == SCALAR_KEY:
-            keys.append(int(SCRATCH_WORDS[at + 1]))
-            at += 2
-        else:
-            keys.append(tuple(int(v) for v in SCRATCH_WORDS[at + 1 : at + 1 + length]))
-            at += 1 + length
-    return keys
-
-
 @loop
 def add_pair(keys: Any, sigmas: Any, n: int, key: int, sigma: float) -> int:
     """Add (key, sigma) keeping the largest sigma of a repeat; the new count, -1 if full."""
@@ -371,15 +239,11 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
             int(rng.integers(domain.n_states)),
         )
         with FaultWatch():
-            native = sample_call(name, call, s, a, s2)
+            native = call(s, a, s2) if name == "shaping" else call(s, a)
             faulted = bool(FAULT[FAULT_FAILED])
         if faulted:
             raise ValueError("the compiled function raised on a sample input")
-        if name == "tiles":
-            expected_keys = hooks.tiles(domain.decode(s))
-            if native < 0 or not same_tile_keys(stored_keys(native), expected_keys):
-                raise ValueError("compiled tiles disagrees with Python")
-        elif name == "shaping":
+        if name == "shaping":
             expected = hooks.shaping(domain.decode(s), a, domain.decode(s2))
             if not (native == expected or (math.isnan(native) and math.isnan(expected))):
                 raise ValueError(f"compiled shaping gave {native}, Python {expected}")
@@ -389,22 +253,6 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
             if native < 0 or got != expected_pairs:
                 raise ValueError("compiled similar disagrees with Python")
     hooks.calls = 0
-
-
-def sample_call(name: str, call: Any, s: int, a: int, s2: int) -> Any:
-    """One call of a compiled hook through ctypes, with the arguments its kind takes."""
-    if name == "shaping":
-        return call(s, a, s2)
-    if name == "tiles":
-        return call(s)
-    return call(s, a)
-
-
-def same_tile_keys(native: list[Any], python: list[Any]) -> bool:
-    """Whether two key lists are equal and of the same kinds (5 and (5,) would number apart)."""
-    if len(native) != len(python):
-        return False
-    return all(type(n) is type(p) and n == p for n, p in zip(native, python, strict=True))
 
 
 def python_pairs(hooks: Hooks, domain: DomainSpec, s: int, a: int) -> dict[int, float]:

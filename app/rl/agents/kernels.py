@@ -35,7 +35,6 @@ from app.rl.agents.tables import (
     USED_SIM,
     USED_TILES,
     WEIGHT_UPDATES,
-    number_tiles,
     probe,
     short_of_room,
 )
@@ -51,14 +50,12 @@ CONFIG_SLOTS = Slots(
         "states",
         "direct_shaping",
         "direct_similar",
-        "native_tiles",
     ),
 )
 """How the agent works: its feature mode (RAW, ABSTRACT, TILES), which hooks it uses, its
 argmax tie rule, the domain's sizes, and whether shaping and similar are called directly
 instead of cached (compiled hooks answer in nanoseconds, faster than a cache lookup that
-misses the CPU caches), and whether ``tiles`` is compiled (it then writes its keys, and the
-loop numbers them)."""
+misses the CPU caches)."""
 C_MODE = CONFIG_SLOTS.index("mode")
 C_SHAPING = CONFIG_SLOTS.index("uses_shaping")
 C_SIMILAR = CONFIG_SLOTS.index("uses_similar")
@@ -67,7 +64,6 @@ C_ACTIONS = CONFIG_SLOTS.index("actions")
 C_STATES = CONFIG_SLOTS.index("states")
 C_DIRECT_SHAPING = CONFIG_SLOTS.index("direct_shaping")
 C_DIRECT_SIMILAR = CONFIG_SLOTS.index("direct_similar")
-C_NATIVE_TILES = CONFIG_SLOTS.index("native_tiles")
 
 PARAMETER_SLOTS = Slots(np.float64, ("alpha", "gamma", "epsilon", "lam", "trace_cutoff"))
 """The learner's parameters, named as in LearnerConfig."""
@@ -109,7 +105,7 @@ def active_rows(cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
         return 1
     off = cache.tile_off[s]
     if off == EMPTY:
-        n = new_tiles(cache, cfg, s, cbs)
+        n = call_i1(cbs[CB_TILES], s)
         if n < 0:
             return -1
         off = cache.used[USED_TILES]
@@ -121,21 +117,6 @@ def active_rows(cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
     n = cache.tile_pool[off]
     for i in range(n):
         rows[i] = cache.tile_pool[off + 1 + i]
-    return n
-
-
-@hot
-def new_tiles(cache, cfg, s, cbs):  # type: ignore[no-untyped-def]
-    """Ask ``tiles`` for the rows of state ``s`` (into the scratch keys); their count, or -1."""
-    n = call_i1(cbs[CB_TILES], s)
-    if not cfg[C_NATIVE_TILES]:
-        return n
-    if n < 0 or cache.fault[FAULT_FAILED]:
-        record_fault(cache, CB_TILES, s, 0, 0)
-        return -1
-    n = number_tiles(cache, n, cache.scratch_key)
-    if n < 0:
-        record_fault(cache, CB_TILES, s, 1, 0)  # action 1: more distinct keys than TILE_CAPACITY
     return n
 
 
@@ -338,42 +319,31 @@ def mark_traces(learner, cache, cfg, s, a, e, rows, cbs):  # type: ignore[no-unt
 
 
 @hot
-def apply_traces(learner, step):  # type: ignore[no-untyped-def]
+def apply_traces(learner, cfg, step):  # type: ignore[no-untyped-def]
     """w += step * e for every traced weight."""
-    flat_q = learner.flat_q  # indexed by the flat index: no division per trace
+    n_actions = cfg[C_ACTIONS]
+    q = learner.q
     for i in range(learner.counters[LIVE_TRACES]):
-        flat_q[learner.tr_index[i]] += step * learner.tr_e[i]
+        flat = learner.tr_index[i]
+        q[flat // n_actions, flat % n_actions] += step * learner.tr_e[i]
     learner.counters[WEIGHT_UPDATES] += learner.counters[LIVE_TRACES]
 
 
 @hot
 def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
-    """Multiply every trace by ``factor``, dropping those below ``cutoff``; 0 cuts them all.
-
-    A dropped trace's place takes the last trace, so only drops move anything (a trace's
-    place in the list changes no value: every weight has at most one trace).
-    """
-    live = learner.counters[LIVE_TRACES]
-    if factor <= 0.0:
-        for i in range(live):
-            learner.tr_pos[learner.tr_index[i]] = EMPTY
-        learner.counters[LIVE_TRACES] = 0
-        return
-    i = 0
-    while i < live:
+    """Multiply every trace by ``factor``, dropping those below ``cutoff``; 0 cuts them all."""
+    kept = 0
+    for i in range(learner.counters[LIVE_TRACES]):
+        flat = learner.tr_index[i]
         e = learner.tr_e[i] * factor
-        if e >= cutoff:
-            learner.tr_e[i] = e
-            i += 1
-            continue
-        learner.tr_pos[learner.tr_index[i]] = EMPTY
-        live -= 1
-        if i < live:
-            last = learner.tr_index[live]
-            learner.tr_index[i] = last
-            learner.tr_e[i] = learner.tr_e[live]
-            learner.tr_pos[last] = i
-    learner.counters[LIVE_TRACES] = live
+        if e >= cutoff and factor > 0.0:
+            learner.tr_index[kept] = flat
+            learner.tr_e[kept] = e
+            learner.tr_pos[flat] = kept
+            kept += 1
+        else:
+            learner.tr_pos[flat] = EMPTY
+    learner.counters[LIVE_TRACES] = kept
 
 
 @hot
@@ -416,7 +386,7 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
             if status != OK:
                 return FAILED
     if traced:
-        apply_traces(learner, alpha * delta)
+        apply_traces(learner, cfg, alpha * delta)
     return OK
 
 

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from app.rl.agents.config import LearnerConfig
-from app.rl.agents.jit import hot, loop, top
+from app.rl.agents.jit import hot, loop
 from app.rl.agents.slots import Slots
 
 MAX_PAIRS = 1024
@@ -24,10 +24,6 @@ TILE_CAPACITY = 1 << 18
 """Most distinct tiles a tile-coding agent may use."""
 TRACE_CAPACITY = 1 << 18
 """Most eligibility traces alive at once."""
-MAX_KEY_WORDS = 8
-"""Most integers in one tile key of a compiled ``tiles`` (longer keys keep the Python path)."""
-SCALAR_KEY = -1
-"""The length word of a tile key that is a single integer, not a tuple (5 and (5,) differ)."""
 EMPTY = -1
 HUGE_PAGE = 2 << 20
 
@@ -36,8 +32,6 @@ HUGE_PAGE = 2 << 20
 # participant functions bake in their addresses.
 SCRATCH_KEY = np.zeros(MAX_PAIRS, dtype=np.int64)
 SCRATCH_SIGMA = np.zeros(MAX_PAIRS, dtype=np.float64)
-SCRATCH_WORDS = np.zeros(MAX_TILES * (1 + MAX_KEY_WORDS), dtype=np.int64)
-"""A compiled ``tiles`` writes its keys here, each as its length word and its integers."""
 FAULT_SLOTS = Slots(np.int64, ("failed", "callback", "state", "action", "next_state"))
 """A failed callback: whether one failed, which one (a CALLBACK_SLOTS index), its arguments."""
 FAULT_FAILED = FAULT_SLOTS.index("failed")
@@ -60,7 +54,6 @@ class Learner(NamedTuple):
     """One learner's weights and eligibility traces."""
 
     q: np.ndarray  # float64 [rows, actions]
-    flat_q: np.ndarray  # float64 [rows * actions]: q by flat index (traces index it so, no division)
     tr_index: np.ndarray  # int64 [TRACE_CAPACITY]: flat weight index row * actions + action
     tr_e: np.ndarray  # float64 [TRACE_CAPACITY]
     tr_pos: np.ndarray  # int32 [rows * actions]: position in tr_index, or -1
@@ -73,9 +66,6 @@ class HookCache(NamedTuple):
     row_of: np.ndarray  # int64 [states]: abstract row of a state, -1 unknown
     tile_off: np.ndarray  # int64 [states]: offset of a state's tiles in tile_pool, -1 unknown
     tile_pool: np.ndarray  # int64: count, then the tile ids
-    tile_slots: np.ndarray  # int64 hash table of a compiled tiles' keys: the tile id, -1 empty
-    tile_start: np.ndarray  # int64 [TILE_CAPACITY + 1]: where tile id's key starts in tile_words
-    tile_words: np.ndarray  # int64 pool: each key's length word and integers, by tile id
     shape_keys: np.ndarray  # int64 hash keys (s * A + a) * S + s2
     shape_vals: np.ndarray  # float64 shaping values
     sim_keys: np.ndarray  # int64 hash keys s * A + a
@@ -86,18 +76,15 @@ class HookCache(NamedTuple):
     used: np.ndarray  # int64 USED_SLOTS
     scratch_key: np.ndarray  # int64 [MAX_PAIRS]: callbacks write their answers here
     scratch_sigma: np.ndarray  # float64 [MAX_PAIRS]
-    scratch_words: np.ndarray  # int64: a compiled tiles writes its keys here
     fault: np.ndarray  # int64 FAULT_SLOTS: FAULT
 
 
-USED_SLOTS = Slots(np.int64, ("shape_entries", "similar_entries", "pair_pool", "tile_pool", "tile_keys"))
-"""How full the cache's tables are: shaping and similar entries, pair and tile pool used,
-distinct keys of a compiled ``tiles`` (their table has room for TILE_CAPACITY, never grows)."""
+USED_SLOTS = Slots(np.int64, ("shape_entries", "similar_entries", "pair_pool", "tile_pool"))
+"""How full the cache's tables are: shaping and similar entries, pair and tile pool used."""
 USED_SHAPE = USED_SLOTS.index("shape_entries")
 USED_SIM = USED_SLOTS.index("similar_entries")
 USED_POOL = USED_SLOTS.index("pair_pool")
 USED_TILES = USED_SLOTS.index("tile_pool")
-USED_TILE_KEYS = USED_SLOTS.index("tile_keys")
 
 
 def big_array(shape: tuple[int, ...], dtype: type, fill: float = 0) -> np.ndarray:
@@ -122,10 +109,8 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
     """Weights set to q_init; trace arrays only when the learner uses traces."""
     traced = config.lam > 0
     capacity = TRACE_CAPACITY if traced else 1
-    q = big_array((rows, actions), np.float64, config.q_init)
     return Learner(
-        q=q,
-        flat_q=q.reshape(-1),
+        q=big_array((rows, actions), np.float64, config.q_init),
         tr_index=np.zeros(capacity, dtype=np.int64),
         tr_e=np.zeros(capacity, dtype=np.float64),
         tr_pos=big_array((rows * actions if traced else 1,), np.int32, EMPTY),
@@ -133,19 +118,12 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
     )
 
 
-def new_cache(states: int, mode: int, shaping: bool, similar: bool, native_tiles: bool = False) -> HookCache:
-    """Empty caches, sized for what the agent's hooks need.
-
-    A compiled ``tiles`` numbers its keys in the loop, in a table sized for TILE_CAPACITY
-    keys (np.zeros leaves the pages it never touches unbacked).
-    """
+def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache:
+    """Empty caches, sized for what the agent's hooks need."""
     return HookCache(
         row_of=np.full(states if mode == ABSTRACT else 1, EMPTY, dtype=np.int64),
         tile_off=np.full(states if mode == TILES else 1, EMPTY, dtype=np.int64),
         tile_pool=np.zeros(1 << 16 if mode == TILES else 1, dtype=np.int64),
-        tile_slots=np.full(2 * TILE_CAPACITY if native_tiles else 1, EMPTY, dtype=np.int64),
-        tile_start=np.zeros(TILE_CAPACITY + 1 if native_tiles else 1, dtype=np.int64),
-        tile_words=np.zeros(TILE_CAPACITY * (1 + MAX_KEY_WORDS) if native_tiles else 1, dtype=np.int64),
         shape_keys=np.full(1 << 16 if shaping else 2, EMPTY, dtype=np.int64),
         shape_vals=np.zeros(1 << 16 if shaping else 2, dtype=np.float64),
         sim_keys=np.full(1 << 14 if similar else 2, EMPTY, dtype=np.int64),
@@ -156,7 +134,6 @@ def new_cache(states: int, mode: int, shaping: bool, similar: bool, native_tiles
         used=USED_SLOTS.zeros(),
         scratch_key=SCRATCH_KEY,
         scratch_sigma=SCRATCH_SIGMA,
-        scratch_words=SCRATCH_WORDS,
         fault=FAULT,
     )
 
@@ -169,81 +146,6 @@ def probe(keys: np.ndarray, key: int) -> int:
     while keys[i] != EMPTY and keys[i] != key:
         i = (i + 1) & mask
     return i
-
-
-@hot
-def key_length(words, at):  # type: ignore[no-untyped-def]
-    """Integers in the tile key whose length word is at ``words[at]``."""
-    n = words[at]
-    return 1 if n == SCALAR_KEY else n
-
-
-@hot
-def same_key(a, a_at, b, b_at):  # type: ignore[no-untyped-def]
-    """Whether two stored tile keys (length word, then integers) are equal."""
-    if a[a_at] != b[b_at]:
-        return False
-    for k in range(1, 1 + key_length(a, a_at)):  # noqa: SIM110 (no generators in compiled helpers)
-        if a[a_at + k] != b[b_at + k]:
-            return False
-    return True
-
-
-@hot
-def tile_id(cache, words, at):  # type: ignore[no-untyped-def]
-    """The id of the tile key at ``words[at]``, numbered in order of first sight as the
-    Python bridge numbers them; -1 once TILE_CAPACITY keys are taken."""
-    h = words[at]
-    for k in range(1, 1 + key_length(words, at)):
-        h = (h ^ words[at + k]) * 0x100000001B3
-    slots = cache.tile_slots
-    mask = slots.size - 1
-    i = ((h * 0x9E3779B97F4A7C15) >> 17) & mask
-    while slots[i] != EMPTY:
-        if same_key(cache.tile_words, cache.tile_start[slots[i]], words, at):
-            return slots[i]
-        i = (i + 1) & mask
-    new = cache.used[USED_TILE_KEYS]
-    if new >= TILE_CAPACITY:
-        return -1
-    start = cache.tile_start[new]
-    for k in range(1 + key_length(words, at)):
-        cache.tile_words[start + k] = words[at + k]
-    cache.tile_start[new + 1] = start + 1 + key_length(words, at)
-    slots[i] = new
-    cache.used[USED_TILE_KEYS] = new + 1
-    return new
-
-
-@hot
-def insert_sorted(rows, n, row):  # type: ignore[no-untyped-def]
-    """Insert ``row`` into the sorted ``rows[:n]`` unless it is there; the new count."""
-    i = n
-    while i > 0 and rows[i - 1] > row:
-        i -= 1
-    if i > 0 and rows[i - 1] == row:
-        return n
-    for j in range(n, i, -1):
-        rows[j] = rows[j - 1]
-    rows[i] = row
-    return n + 1
-
-
-@top  # not inlined: it runs once per new state, and its loops inlined at every use of a
-# state's rows made the domains' loops take minutes to compile
-def number_tiles(cache, n_keys, rows):  # type: ignore[no-untyped-def]
-    """The distinct ids of the ``n_keys`` keys in the scratch words, sorted into ``rows``
-    (as the bridge's sorted set); their count, or -1 if the keys overflow TILE_CAPACITY."""
-    words = cache.scratch_words
-    at = 0
-    n = 0
-    for _ in range(n_keys):
-        row = tile_id(cache, words, at)
-        if row < 0:
-            return -1
-        n = insert_sorted(rows, n, row)
-        at += 1 + key_length(words, at)
-    return n
 
 
 @loop
