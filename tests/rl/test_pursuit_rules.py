@@ -21,21 +21,7 @@ from app.rl.domains.pursuit import (
     UP,
     PursuitEnv,
 )
-
-
-class FakeRng:
-    """Answers ``random()`` from a fixed list and fails if asked for more."""
-
-    def __init__(self, *values: float) -> None:
-        self.values = list(values)
-        self.used = 0
-
-    def random(self) -> float:
-        if self.used >= len(self.values):
-            raise AssertionError("the rules drew more random numbers than expected")
-        value = self.values[self.used]
-        self.used += 1
-        return value
+from tests.fixtures.rng import FakeRng
 
 
 # The prey's random action a: a first draw below 0.2, then (a + 0.5) / 5.

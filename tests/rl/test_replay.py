@@ -16,19 +16,10 @@ from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks
 from app.rl.replay import MAX_FRAMES, GreedyPolicy, play_replay, replay_rng
 from app.rl.runs import RunRequest, stream
+from tests.fixtures.rng import FakeRng
 
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference"
 ACTION = {name: index for index, name in enumerate(soccer.ACTION_NAMES)}
-
-
-class FakeRng:
-    """Answers ``random()`` from a fixed list."""
-
-    def __init__(self, *values: float) -> None:
-        self.values = list(values)
-
-    def random(self) -> float:
-        return self.values.pop(0)
 
 
 def trained(

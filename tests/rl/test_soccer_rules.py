@@ -22,22 +22,7 @@ from app.rl.domains.soccer import (
     Field,
     SoccerEnv,
 )
-
-
-class FakeRng:
-    """Answers ``random()`` from a fixed list and fails if asked for more."""
-
-    def __init__(self, *values: float) -> None:
-        self.values = list(values)
-        self.used = 0
-
-    def random(self) -> float:
-        if self.used >= len(self.values):
-            raise AssertionError("the rules drew more random numbers than expected")
-        value = self.values[self.used]
-        self.used += 1
-        return value
-
+from tests.fixtures.rng import FakeRng
 
 coord = st.integers(0, WIDTH - 1)
 action = st.sampled_from(soccer.ACTIONS)
