@@ -5,8 +5,8 @@ const test = require("node:test");
 const assert = require("node:assert/strict");
 const { describeMove, outcomeText, geometry } = require("../../app/static/js/replay.js");
 
-test("the canvas has the size of render.py's pictures", () => {
-  // tests/rl/test_render.py pins the SVGs to the same sizes.
+test("the canvas has the size of the tutorials' SVG pictures", () => {
+  // tests/app/tutorials/test_svg.py pins the SVGs to the same sizes.
   assert.deepEqual([geometry("soccer-v1").width, geometry("soccer-v1").height], [496, 408]);
   assert.deepEqual([geometry("pursuit-v1").width, geometry("pursuit-v1").height], [536, 536]);
 });

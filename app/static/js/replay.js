@@ -7,14 +7,14 @@
 
    replay = {"domain": "soccer-v1" | "pursuit-v1", "frames": [...], "outcome": "...",
              "truncated": bool, "moves": n}; the frame formats are described in
-   app/rl/render.py, whose SVG pictures this canvas imitates (same colours, same letters),
+   app/rl/frames.py; app/tutorials/svg.py draws the SVG pictures this canvas imitates (same colours, same letters),
    so that the tutorial's pictures and the player look alike.
 
    No libraries: the page may be used offline, and the player must stay small. */
 (function (root) {
   "use strict";
 
-  // Keep in step with COLOURS in app/rl/render.py (Okabe-Ito: readable with the common
+  // Keep in step with COLOURS in app/tutorials/svg.py (Okabe-Ito: readable with the common
   // colour-vision deficiencies; every piece also carries a letter).
   const COLOURS = {
     pitch: "#3f8f4f", line: "rgba(217, 234, 220, 0.35)", goal: "#f4f4f4", goalEdge: "#222222",
@@ -97,7 +97,7 @@
     ctx.restore();
   }
 
-  // A round piece with a letter, like render.py's Canvas.token.
+  // A round piece with a letter, like svg.py's Canvas.token.
   function token(ctx, geo, cell, colour, letter, scale, dx) {
     const c = centre(geo, cell[0] + (dx || 0), cell[1]);
     const radius = geo.board.cell * scale;
