@@ -434,7 +434,7 @@ def test_options_are_checked_against_their_own_domain() -> None:
     pursuit = group(key="pursuit", domain="pursuit-v1", options={"builtin_shaping": True})
     assert problems(study_with(groups=[pursuit])) == [
         "groups[0].options.builtin_shaping: unknown option of pursuit-v1; "
-        "known options: 'double_update_after_capture'"
+        "known options: 'double_update_after_capture', 'study_timing'"
     ]
 
 
