@@ -23,8 +23,11 @@ def is_warm() -> bool:
     return (cache_dir() / WARM_MARK).is_file()
 
 
-def warm_all() -> float:
-    """Play a few games of every domain, learning and greedy; the seconds it took."""
+def warm_all(mark: bool = True) -> float:
+    """Play a few games of every domain, learning and greedy; the seconds it took.
+
+    ``mark=False`` for a sandboxed child: it only loads the cache, which it may not write.
+    """
     started = time.perf_counter()
     for domain in DOMAINS.values():
         spec = AgentSpec("Q", domain.learner, domain.default_options())
@@ -35,7 +38,8 @@ def warm_all() -> float:
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
     warm_native()
-    mark_warm()
+    if mark:
+        mark_warm()
     return time.perf_counter() - started
 
 

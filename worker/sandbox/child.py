@@ -211,7 +211,7 @@ def main(spare: bool = False) -> None:
     if spare:
         from app.rl.warmup import warm_all
 
-        warm_all()
+        warm_all(mark=False)  # the cache is read-only in the jail
     job = json.loads(sys.stdin.buffer.read(MAX_JOB_BYTES))
     limits = Limits.from_dict(job["limits"])
     apply_limits(limits)
