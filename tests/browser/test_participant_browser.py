@@ -107,10 +107,10 @@ def test_a_participant_in_the_browser(platform: tuple[Cluster, Server], browser:
 
     page.goto(f"{server.url}/join/{enrolled.token}")
     page.check("#agree")
-    page.click("button[type=submit]")
+    page.click("main button[type=submit]")
     page.wait_for_url("**/s/demographics")
     page.fill("#age", "29")
-    page.click("button[type=submit]")
+    page.click("main button[type=submit]")
     page.wait_for_url("**/s/tutorial")
     assert page.locator(".tutorial-picture svg").count() >= 1, "the platform draws the domain"
     page.click("#start-session")
@@ -166,10 +166,10 @@ def test_a_participant_in_the_browser(platform: tuple[Cluster, Server], browser:
     page.wait_for_url("**/s/tlx")
     for key in SCALES:
         page.check(f"input[name=tlx_{key}][value='50']", force=True)
-    page.click("button[type=submit]")
+    page.click("main button[type=submit]")
     page.wait_for_url("**/s/likert")
     page.check("input[name=likert_clarity][value='8']", force=True)
-    page.click("button[type=submit]")
+    page.click("main button[type=submit]")
     page.wait_for_url("**/s/wait")
 
     with group.sessions() as db:

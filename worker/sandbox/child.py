@@ -22,7 +22,7 @@ from typing import Any, BinaryIO
 
 from app.rl.limits import Limits
 from worker.sandbox import guard, seccomp
-from worker.sandbox.wire import encode
+from worker.sandbox.wire import STARTED, encode
 
 PARTICIPANT_FILE = "agent.py"
 MAX_JOB_BYTES = 1 << 20
@@ -43,13 +43,20 @@ class Channel:
 
 def apply_limits(limits: Limits) -> None:
     """Set the child's resource limits; from here on nothing can raise them."""
-    cpu = int(limits.total_cpu_seconds) + 1
+    # The kernel counts the CPU the engine's loading already used: the run's budget comes on top.
+    cpu = int(used_cpu_seconds() + limits.total_cpu_seconds) + 1
     resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 2))
     resource.setrlimit(resource.RLIMIT_AS, (limits.memory_mb * MB,) * 2)
     resource.setrlimit(resource.RLIMIT_NPROC, (limits.processes,) * 2)
     resource.setrlimit(resource.RLIMIT_FSIZE, (limits.file_size_mb * MB,) * 2)
     resource.setrlimit(resource.RLIMIT_NOFILE, (limits.open_files,) * 2)
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+def used_cpu_seconds() -> float:
+    """The CPU time this process has used so far."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
 
 
 def participant_line(frame: FrameType | None) -> tuple[int | None, str | None]:
@@ -131,8 +138,8 @@ def run(job: dict[str, Any], channel: Channel, limits: Limits) -> None:
 
 def own_usage() -> dict[str, float]:
     """The child's CPU time and peak memory (bubblewrap's exit hides them from the parent)."""
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return {"cpu_seconds": usage.ru_utime + usage.ru_stime, "max_rss_mb": usage.ru_maxrss / 1024}
+    peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"cpu_seconds": used_cpu_seconds(), "max_rss_mb": peak_kb / 1024}
 
 
 def stop_forbidden(channel: Channel) -> Callable[[guard.Refusal], None]:
@@ -179,6 +186,7 @@ def main(spare: bool = False) -> None:
     apply_limits(limits)
     channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0), str(job["key"]))
     install_limit_handlers(channel, limits)
+    channel.send({"type": STARTED})  # the parent's clock starts here too
     try:
         run(job, channel, limits)
     except MemoryError:

@@ -23,10 +23,12 @@ from app.rl.domains.registry import get_domain
 from app.rl.limits import Limits
 from app.rl.training import get_procedure
 from worker.sandbox.jail import Jail
-from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, WireFormatViolation, decode, new_key
+from worker.sandbox.wire import MAX_LINE_BYTES, STARTED, StreamCheck, WireFormatViolation, decode, new_key
 
 GRACE_SECONDS = 2.0
 """How long after its wall limit the child has to report it before it is killed."""
+LOADING_SECONDS = 120.0
+"""How long a child may take to load the engine before its job starts (its clock starts then)."""
 POLL_SECONDS = 0.1
 INTERNAL = "internal error, the researcher has been notified"
 
@@ -138,6 +140,8 @@ class Supervision:
         self.result_bytes = 0
         self.stopped: tuple[str, str, str | None] | None = None
         """(status, error kind, detail) when the parent stopped the child."""
+        self.deadline = 0.0
+        """When the parent kills the child: its wall limit and grace after it started."""
 
     def run(self) -> Outcome:
         started = time.monotonic()
@@ -159,14 +163,14 @@ class Supervision:
         selector = selectors.DefaultSelector()
         selector.register(child.stdout.fileno(), selectors.EVENT_READ, "output")
         selector.register(result_r, selectors.EVENT_READ, "result")
-        deadline = started + self.limits.total_wall_seconds + GRACE_SECONDS
+        self.deadline = started + LOADING_SECONDS + self.limits.total_wall_seconds + GRACE_SECONDS
         next_cancel_check = 0.0
         try:
             while selector.get_map():
                 for key, _ in selector.select(POLL_SECONDS):
                     self._read(selector, key.fd, key.data)
                 now = time.monotonic()
-                if self.stopped is None and now > deadline:
+                if self.stopped is None and now > self.deadline:
                     self.stopped = ("failed", "time_limit", "killed at the wall-time limit")
                 if self.should_cancel and now >= next_cancel_check and self.stopped is None:
                     next_cancel_check = now + 0.25
@@ -219,7 +223,9 @@ class Supervision:
             except WireFormatViolation as error:
                 self._violation(str(error))
                 return
-            if record["type"] == "batch":
+            if record["type"] == STARTED:
+                self.deadline = time.monotonic() + self.limits.total_wall_seconds + GRACE_SECONDS
+            elif record["type"] == "batch":
                 batches.append(record)
         if len(self.pending) > MAX_LINE_BYTES:
             self._violation("a result line without an end")

@@ -1,7 +1,8 @@
 """The sandbox child's channels: one JSON document in, JSON lines out.
 
 The child writes one line per record to a dedicated pipe (never to stdout, where the
-participant's prints go): ``batch`` records as points are measured, then exactly one of
+participant's prints go): ``started`` once its limits are set and its clock runs (the engine's
+loading is not the participant's time), ``batch`` records as points are measured, then exactly one of
 ``result`` (the run, possibly with the participant's error), ``limit`` (the child stopped
 itself at a limit) or ``fault`` (a platform error). The parent checks every line: a line
 that is too long, not JSON, of an unknown type, out of order or after the end is a
@@ -26,6 +27,8 @@ from typing import Any
 MAX_LINE_BYTES = 256 * 1024
 """Longest record line: a Pursuit test's result (1,000 points, about 57 KB) with a replay of
 its longest kept game (600 frames, about 75 KB) fits with room to spare."""
+STARTED = "started"
+"""The child's first record: its limits are set and the participant's time runs from here."""
 FINAL_TYPES = ("result", "limit", "fault")
 
 
@@ -51,7 +54,7 @@ def decode(line: bytes, key: str) -> dict[str, Any]:
         record = json.loads(line, parse_constant=_no_constants)
     except (ValueError, UnicodeDecodeError) as error:
         raise WireFormatViolation(f"a line that is not JSON ({error})") from None
-    if not isinstance(record, dict) or record.get("type") not in ("batch", *FINAL_TYPES):
+    if not isinstance(record, dict) or record.get("type") not in (STARTED, "batch", *FINAL_TYPES):
         raise WireFormatViolation("a record of no known type")
     # As bytes: compare_digest raises on a str that is not ASCII, which a forged line may hold.
     if not secrets.compare_digest(str(record.pop("key", "")).encode(), key.encode()):
@@ -70,7 +73,8 @@ def _is_int(value: object) -> bool:
 
 @dataclass
 class StreamCheck:
-    """Checks that batch records come in the procedure's order, each exactly once.
+    """Checks that the start comes first and batch records follow in the procedure's order, each
+    exactly once.
 
     Repetition ``first``, ``first + 1`` ... each with ``points`` batches at games
     ``batch_games, 2 * batch_games, ...``; then one final record.
@@ -82,6 +86,7 @@ class StreamCheck:
     first: int = 0
     batches: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, Any] | None = None
+    started: bool = False
 
     @property
     def expected(self) -> int:
@@ -92,6 +97,11 @@ class StreamCheck:
         """Take the next record, or raise WireFormatViolation."""
         if self.final is not None:
             raise WireFormatViolation("a record after the final one")
+        if record["type"] == STARTED:
+            if self.started:
+                raise WireFormatViolation("a second start")
+            self.started = True
+            return
         if record["type"] != "batch":
             self.final = record
             return
@@ -99,6 +109,8 @@ class StreamCheck:
         self.batches.append(record)
 
     def _check_batch(self, record: dict[str, Any]) -> None:
+        if not self.started:
+            raise WireFormatViolation("a batch before the child started")
         count = len(self.batches)
         if count >= self.expected:
             raise WireFormatViolation("more batches than the procedure has")

@@ -50,6 +50,7 @@ def test_the_longest_result_with_a_replay_fits_a_line_and_the_runs_result_budget
 
 def test_a_replay_is_one_more_key_the_stream_check_lets_through() -> None:
     check = StreamCheck(repetitions=1, points=1, batch_games=50)
+    check.accept({"type": "started"})
     check.accept({"type": "batch", "repetition": 0, "games": 50, "score": 0.5, "t": 1.0})
     check.accept({"type": "result", "curves": [[0.5]], "replay": {"domain": "soccer-v1", "frames": []}})
     check.check_complete()

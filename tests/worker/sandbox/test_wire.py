@@ -42,8 +42,17 @@ def test_a_line_that_is_not_a_keyed_record_is_a_violation(line: bytes) -> None:
         decode(line, KEY)
 
 
-def complete_check() -> StreamCheck:
+START = {"type": "started"}
+
+
+def started_check() -> StreamCheck:
     check = StreamCheck(repetitions=2, points=2, batch_games=50, first=3)
+    check.accept(START)
+    return check
+
+
+def complete_check() -> StreamCheck:
+    check = started_check()
     for repetition in (3, 4):
         for games in (50, 100):
             check.accept(batch(repetition, games))
@@ -67,7 +76,16 @@ def test_batches_in_the_procedures_order_then_a_matching_result_are_complete() -
 )
 def test_a_batch_out_of_order_or_malformed_is_a_violation(record: dict[str, object]) -> None:
     with pytest.raises(WireFormatViolation):
-        StreamCheck(repetitions=2, points=2, batch_games=50, first=3).accept(record)
+        started_check().accept(record)
+
+
+def test_a_batch_before_the_start_and_a_second_start_are_violations() -> None:
+    with pytest.raises(WireFormatViolation, match="before the child started"):
+        StreamCheck(repetitions=2, points=2, batch_games=50, first=3).accept(batch(3, 50))
+    check = started_check()
+    check.accept(batch(3, 50))
+    with pytest.raises(WireFormatViolation, match="a second start"):
+        check.accept(START)
 
 
 def test_extra_batches_records_after_the_end_and_forged_curves_are_violations() -> None:
