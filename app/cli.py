@@ -160,6 +160,7 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
         request.procedure,
         request.repetitions or get_procedure(domain, request.procedure).repetitions,
     )
+    warm_if_cold()
     progress, task = progress_bar(request, " (sandboxed)")
 
     def advance(record: dict[str, Any]) -> None:
@@ -168,10 +169,30 @@ def run_jailed_with_progress(request: RunRequest) -> dict[str, Any]:
     with progress:
         outcome = run_sandboxed(jail, request.as_dict(), limits, on_batch=advance)
     if outcome.output:
-        console.print(f"[dim]your code printed:[/dim]\n{outcome.output.rstrip()}")
+        console.print("[dim]your code printed:[/dim]")
+        print_verbatim(outcome.output)
     if outcome.detail:
-        console.print(f"[dim]{outcome.detail}[/dim]")
+        print_verbatim(outcome.detail)
     return outcome.result or failed_result(request, domain, outcome.error)
+
+
+def warm_if_cold() -> None:
+    """Fill the compile cache first if this engine version has none: the jail only reads it."""
+    from app.rl.warmup import is_warm, warm_all
+
+    if is_warm():
+        return
+    console.print("compiling the engine into its cache (once per install or engine change, about 2 minutes)")
+    console.print(f"engine compiled and cached in {warm_all():.1f} s")
+
+
+def print_verbatim(text: str) -> None:
+    """Text from the run as it is, on stderr.
+
+    Not through rich: its markup would read the participant's brackets, and wrapping one
+    line of 256 KB without spaces takes it hours.
+    """
+    click.echo(text.rstrip(), err=True)
 
 
 def failed_result(request: RunRequest, domain: DomainSpec, error: dict[str, Any] | None) -> dict[str, Any]:

@@ -1,10 +1,23 @@
 """The sasslab command: train writes the documented JSON, and a participant error exits non-zero."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from app.cli import main
+
+ATTACKS = Path(__file__).parent / "worker" / "sandbox" / "attacks"
+SASSLAB = Path(sys.executable).parent / "sasslab"
+
+
+def attack_line(name):
+    lines = (ATTACKS / f"{name}.py").read_text().splitlines()
+    return next(number for number, line in enumerate(lines, 1) if "# ATTACK" in line)
 
 
 def run(*args):
@@ -90,3 +103,77 @@ def test_without_bubblewrap_train_and_worker_refuse_and_say_how(monkeypatch):
         assert result.exit_code == 1
         assert "apt-get install bubblewrap" in result.output
         assert "SASSLAB_DEV_ALLOW_UNSANDBOXED" in result.output
+
+
+def test_train_ends_soon_after_a_flood_of_output(tmp_path):
+    out = tmp_path / "run.json"
+    agent = ATTACKS / "flood_unbroken_line.py"
+    # A subprocess with a deadline: the regression was a command that never ended.
+    done = subprocess.run(
+        [str(SASSLAB), "train", "soccer", "QR", "--agent", str(agent), "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        check=False,
+    )
+    assert done.returncode == 1, done.stderr[-2000:]
+    error = json.loads(out.read_text())["error"]
+    assert error["kind"] == "output_limit"
+    # Where numba compiles the shaping, its print writes from compiled code, past the child's
+    # counter: the supervisor's cap then ends the run, without the participant's line or text.
+    assert error["line"] in (None, attack_line("flood_unbroken_line"))
+    assert "printed more than" in done.stderr
+
+
+def test_train_shows_printed_brackets_as_they_are(tmp_path):
+    agent = tmp_path / "agent.py"
+    agent.write_text("def shaping(state, action, next_state):\n    print('[/] [bold]x')\n    return 1 / 0\n")
+    result = run("train", "soccer", "QR", "--agent", str(agent))
+    assert result.exit_code == 1
+    assert "[/] [bold]x" in result.output
+
+
+def test_train_warms_a_cold_compile_cache_before_the_sandbox(monkeypatch):
+    calls = []
+    monkeypatch.setattr("app.rl.warmup.is_warm", lambda: False)
+    monkeypatch.setattr("app.rl.warmup.warm_all", lambda: calls.append("warm") or 0.5)
+
+    def sandboxed(*args, **kwargs):
+        calls.append("sandbox")
+        raise SystemExit(7)
+
+    monkeypatch.setattr("worker.sandbox.supervisor.run_sandboxed", sandboxed)
+    result = CliRunner().invoke(main, ["train", "soccer", "Q"])
+    assert result.exit_code == 7
+    assert calls == ["warm", "sandbox"]
+    assert "compiling the engine into its cache" in result.output
+    assert "engine compiled and cached in 0.5 s" in result.output
+
+
+def test_train_does_not_warm_a_warm_cache(monkeypatch):
+    monkeypatch.setattr("app.rl.warmup.is_warm", lambda: True)
+    monkeypatch.setattr("app.rl.warmup.warm_all", lambda: pytest.fail("warmed a warm cache"))
+    monkeypatch.setattr("worker.sandbox.supervisor.run_sandboxed", lambda *a, **k: sys.exit(7))
+    assert CliRunner().invoke(main, ["train", "soccer", "Q"]).exit_code == 7
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("SASSLAB_SLOW_TESTS") != "1",
+    reason="compiles the whole engine (minutes): SASSLAB_SLOW_TESTS=1",
+)
+def test_train_on_a_fresh_install_warms_the_cache_first(tmp_path):
+    out = tmp_path / "run.json"
+    env = {**os.environ, "SASSLAB_NUMBA_CACHE": str(tmp_path / "cache")}
+    done = subprocess.run(
+        [str(SASSLAB), "train", "soccer", "Q", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "compiling the engine into its cache" in done.stderr
+    assert json.loads(out.read_text())["error"] is None
+    assert list((tmp_path / "cache").glob("*/warm"))

@@ -16,12 +16,16 @@ Contracts (states are tuples of ints, actions ints 0-4):
 from __future__ import annotations
 
 import ast
+import dis
+import inspect
+import itertools
 import linecache
 import math
+import sys
 import traceback
-from collections.abc import Callable, Hashable, Iterable
+from collections.abc import Callable, Hashable, Iterable, Sized
 from dataclasses import dataclass, field
-from types import CodeType, TracebackType
+from types import CodeType, FrameType, TracebackType
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -36,6 +40,11 @@ PARAMETERS = {
     "similar": ("state", "action"),
 }
 MAX_VALUE_REPR = 120
+MAX_SIMILAR_ITEMS = 65_536
+"""The most items one call of similar may return, repeats and zero sigmas included: far more
+than the engine keeps (1,024 distinct pairs), few enough to check in milliseconds. Checking
+tens of millions of them took minutes and more memory than a run has."""
+RETURN_OPCODES = frozenset({"RETURN_VALUE", "RETURN_CONST"})
 
 
 @dataclass
@@ -138,6 +147,8 @@ class Hooks:
         self.rules = rules
         self.filename = filename
         self.calls = 0
+        self.last_args: tuple[Any, ...] = ()
+        """The arguments of the latest call: a bad value's ``return`` is found by calling again."""
         self.memo: dict[str, Any] = {}
         """What the engine derives from these functions once (their compiled forms)."""
 
@@ -152,6 +163,7 @@ class Hooks:
     def _call(self, name: str, *args: Any) -> Any:
         """Call a participant function; its exceptions become HookErrors at their line."""
         self.calls += 1
+        self.last_args = args
         try:
             return self.namespace[name](*args)
         except HookError:
@@ -174,9 +186,22 @@ class Hooks:
         code: CodeType | None = getattr(self.namespace.get(name), "__code__", None)
         return code.co_firstlineno if code else None
 
+    def return_line(self, name: str) -> int | None:
+        """The line of the ``return`` that gave the latest call's value; else the ``def``'s."""
+        function = self.namespace.get(name)
+        code: CodeType | None = getattr(function, "__code__", None)
+        if function is None or code is None:
+            return None
+        if code.co_flags & (inspect.CO_GENERATOR | inspect.CO_ASYNC_GENERATOR):
+            return code.co_firstlineno  # items come from yields, not from a return
+        lines = return_lines(code)
+        if len(lines) == 1:
+            return lines.pop()
+        return traced_return_line(function, code, self.last_args) or code.co_firstlineno
+
     def _bad(self, kind: str, name: str, message: str, value: object) -> HookError:
-        """A HookError about a value the function produced."""
-        return HookError(kind, message, name, self._def_line(name), short_repr(value))
+        """A HookError about a value the function returned, at that ``return``."""
+        return HookError(kind, message, name, self.return_line(name), short_repr(value))
 
     def abstract(self, state: tuple[int, ...]) -> Hashable:
         """The abstract state; it must be hashable."""
@@ -230,7 +255,20 @@ class Hooks:
             raise self._bad(
                 "return_type", "similar", "similar must return a list of (state, action, sigma) tuples", value
             )
-        return [self._checked_pair(item) for item in _iterate(self, value)]
+        return [self._checked_pair(item) for item in self._items(value)]
+
+    def _items(self, value: Iterable[Any]) -> list[Any]:
+        """similar's items, refused beyond MAX_SIMILAR_ITEMS before any copy is made of them."""
+        if isinstance(value, Sized) and len(value) > MAX_SIMILAR_ITEMS:
+            raise self._too_many_pairs(f"{len(value):,}")
+        items = _iterate(self, itertools.islice(value, MAX_SIMILAR_ITEMS + 1))
+        if len(items) > MAX_SIMILAR_ITEMS:
+            raise self._too_many_pairs(f"more than {MAX_SIMILAR_ITEMS:,}")
+        return items
+
+    def _too_many_pairs(self, count: str) -> HookError:
+        message = f"similar returned {count} pairs; at most {MAX_SIMILAR_ITEMS:,}"
+        return HookError("limit", message, "similar", self.return_line("similar"))
 
     def _checked_pair(self, item: object) -> tuple[tuple[int, ...], int, float]:
         """One (state, action, sigma) triple, validated."""
@@ -276,6 +314,39 @@ def pair_keys(
         if sigma > 0.0 and key != own and sigma > keys.get(key, 0.0):
             keys[key] = sigma
     return keys
+
+
+def return_lines(code: CodeType) -> set[int]:
+    """The lines of the function's returns (an implicit ``return None`` included)."""
+    return {
+        instruction.positions.lineno
+        for instruction in dis.get_instructions(code)
+        if instruction.opname in RETURN_OPCODES
+        and instruction.positions is not None
+        and instruction.positions.lineno is not None
+    }
+
+
+def traced_return_line(function: Callable[..., Any], code: CodeType, args: tuple[Any, ...]) -> int | None:
+    """The line the function returns from when called with ``args`` again (it is pure).
+
+    Only on the way to an error: a profiler on every call would cost more than the call.
+    """
+    lines: list[int] = []
+
+    def profile(frame: FrameType, event: str, arg: object) -> None:
+        if event == "return" and frame.f_code is code:
+            lines.append(frame.f_lineno)  # the outermost call returns last
+
+    previous = sys.getprofile()
+    sys.setprofile(profile)
+    try:
+        function(*args)
+    except Exception:
+        return None
+    finally:
+        sys.setprofile(previous)
+    return lines[-1] if lines else None
 
 
 def _iterate(hooks: Hooks, value: Iterable[Any]) -> list[Any]:
@@ -347,4 +418,6 @@ def as_hook_error(error: BaseException) -> HookError:
     """Any failure inside a callback as a HookError; a platform fault says so."""
     if isinstance(error, HookError):
         return error
+    if isinstance(error, MemoryError):  # the run's memory limit, reached by the engine's own work
+        return HookError("memory_limit", "the run needed more memory than it may have")
     return HookError("internal", f"internal error: {type(error).__name__}: {error}")

@@ -7,15 +7,27 @@ import time
 import numpy as np
 
 from app.rl.agents.config import AgentSpec
+from app.rl.agents.jit import cache_dir
 from app.rl.agents.tables import RAW, grown, new_cache
 from app.rl.domains.registry import DOMAINS
 from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks
 from app.rl.native import compile_hooks
 
+WARM_MARK = "warm"
+"""The file warm_all leaves in the cache folder of the engine version it compiled."""
 
-def warm_all() -> float:
-    """Play a few games of every domain, learning and greedy; the seconds it took."""
+
+def is_warm() -> bool:
+    """Whether warm_all has filled this engine version's compile cache (sandboxed runs only read it)."""
+    return (cache_dir() / WARM_MARK).is_file()
+
+
+def warm_all(mark: bool = True) -> float:
+    """Play a few games of every domain, learning and greedy; the seconds it took.
+
+    ``mark=False`` for a sandboxed child: it only loads the cache, which it may not write.
+    """
     started = time.perf_counter()
     for domain in DOMAINS.values():
         spec = AgentSpec("Q", domain.learner, domain.default_options())
@@ -26,7 +38,16 @@ def warm_all() -> float:
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
     warm_native()
+    if mark:
+        mark_warm()
     return time.perf_counter() - started
+
+
+def mark_warm() -> None:
+    """Record that the cache is full: only after every path compiled, so a killed warm-up is redone."""
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / WARM_MARK).touch()
 
 
 def warm_native() -> None:

@@ -273,8 +273,8 @@ SHAPING = src("""
 
     VALUE = None
 
-    def shaping(state, action, next_state):  # DEF
-        return VALUE
+    def shaping(state, action, next_state):
+        return VALUE  # RETURN
 """)
 
 
@@ -289,7 +289,7 @@ def test_shaping_wrong_return_type(value):
     hooks = shaping_returning(value)
     error = error_of(lambda: hooks.shaping(START, 0, START))
     assert (error.kind, error.function) == ("return_type", "shaping")
-    assert error.line == line_of(SHAPING, "# DEF")
+    assert error.line == line_of(SHAPING, "# RETURN")
     assert error.value == repr(value)
 
 
@@ -299,7 +299,7 @@ def test_shaping_wrong_return_type(value):
 def test_shaping_not_finite(value):
     hooks = shaping_returning(value)
     error = error_of(lambda: hooks.shaping(START, 0, START))
-    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(SHAPING, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(SHAPING, "# RETURN"))
 
 
 @pytest.mark.parametrize("value", [0, -3, 0.25, np.float32(0.5), np.int64(2), 1e300])
@@ -312,8 +312,8 @@ def test_shaping_accepts_real_numbers(value):
 SIMILAR = src("""
     ITEMS = []
 
-    def similar(state, action):  # DEF
-        return ITEMS
+    def similar(state, action):
+        return ITEMS  # RETURN
 """)
 
 
@@ -327,7 +327,7 @@ def similar_returning(items, domain=SOCCER):
 def test_sigma_outside_0_1(sigma):
     hooks = similar_returning([(START, 0, sigma)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("value", "similar", line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "similar", line_of(SIMILAR, "# RETURN"))
 
 
 @pytest.mark.parametrize(
@@ -347,7 +347,7 @@ def test_sigma_outside_0_1(sigma):
 def test_similar_state_outside_the_domain(state):
     hooks = similar_returning([(START, 1, 0.5), (state, 0, 0.5)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("state", "similar", line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("state", "similar", line_of(SIMILAR, "# RETURN"))
 
 
 def test_similar_state_outside_pursuit():
@@ -362,14 +362,18 @@ def test_similar_state_outside_pursuit():
 def test_similar_action_outside_0_4(action):
     hooks = similar_returning([(START, action, 0.5)])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("action", "similar", line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("action", "similar", line_of(SIMILAR, "# RETURN"))
 
 
 @pytest.mark.parametrize("item", ["abc", 5, None, (START, 0), (START, 0, 0.5, 1), {1, 2, 3}])
 def test_similar_item_not_a_triple(item):
     hooks = similar_returning([item])
     error = error_of(lambda: hooks.similar(START, 0))
-    assert (error.kind, error.function, error.line) == ("return_type", "similar", line_of(SIMILAR, "# DEF"))
+    assert (error.kind, error.function, error.line) == (
+        "return_type",
+        "similar",
+        line_of(SIMILAR, "# RETURN"),
+    )
 
 
 @pytest.mark.parametrize("value", ["abc", 5, {"a": 1}, 0.5])
@@ -391,8 +395,8 @@ def test_similar_accepts_good_answers():
 ABSTRACT = src("""
     VALUE = None
 
-    def abstract(state):  # DEF
-        return VALUE
+    def abstract(state):
+        return VALUE  # RETURN
 """)
 
 
@@ -401,7 +405,11 @@ def test_abstract_unhashable(value):
     hooks = load(ABSTRACT, "QA")
     hooks.namespace["VALUE"] = value
     error = error_of(lambda: hooks.abstract(START))
-    assert (error.kind, error.function, error.line) == ("return_type", "abstract", line_of(ABSTRACT, "# DEF"))
+    assert (error.kind, error.function, error.line) == (
+        "return_type",
+        "abstract",
+        line_of(ABSTRACT, "# RETURN"),
+    )
 
 
 def test_abstract_accepts_hashables():
@@ -448,43 +456,43 @@ def test_training_raises_an_exception_from_similar_with_its_line():
 
 def test_training_raises_nan_shaping():
     source = src("""
-        def shaping(state, action, next_state):  # DEF
-            return float("nan") if next_state[4] == 0 else 0.0
+        def shaping(state, action, next_state):
+            return float("nan") if next_state[4] == 0 else 0.0  # RETURN
     """)
     error = train(source, "QR")
-    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(source, "# DEF"))
+    assert (error.kind, error.function, error.line) == ("value", "shaping", line_of(source, "# RETURN"))
 
 
 def test_training_raises_string_shaping():
     source = src("""
-        def shaping(state, action, next_state):  # DEF
-            return "1"
+        def shaping(state, action, next_state):
+            return "1"  # RETURN
     """)
     error = train(source, "QR")
-    assert (error.kind, error.line) == ("return_type", line_of(source, "# DEF"))
+    assert (error.kind, error.line) == ("return_type", line_of(source, "# RETURN"))
 
 
 def test_training_raises_bad_similar_state_and_action():
     source = src("""
-        def similar(state, action):  # DEF
-            return [((9, 9, 9, 9, 9), action, 0.5)]
+        def similar(state, action):
+            return [((9, 9, 9, 9, 9), action, 0.5)]  # RETURN
     """)
     error = train(source, "QS")
-    assert (error.kind, error.line) == ("state", line_of(source, "# DEF"))
+    assert (error.kind, error.line) == ("state", line_of(source, "# RETURN"))
     source = source.replace("((9, 9, 9, 9, 9), action, 0.5)", "(state, 7, 0.5)")
     error = train(source, "QS")
-    assert (error.kind, error.line) == ("action", line_of(source, "# DEF"))
+    assert (error.kind, error.line) == ("action", line_of(source, "# RETURN"))
     source = source.replace("(state, 7, 0.5)", "(state, action, 2.0)")
     assert train(source, "QS").kind == "value"
 
 
 def test_training_raises_unhashable_abstract():
     source = src("""
-        def abstract(state):  # DEF
-            return list(state)
+        def abstract(state):
+            return list(state)  # RETURN
     """)
     error = train(source, "QA")
-    assert (error.kind, error.line) == ("return_type", line_of(source, "# DEF"))
+    assert (error.kind, error.line) == ("return_type", line_of(source, "# RETURN"))
 
 
 def test_training_raises_from_a_qrs_agent_in_pursuit():
@@ -548,3 +556,102 @@ def test_training_reports_a_rare_division_by_zero(kind):
     assert (error.kind, error.function) == ("exception", "shaping")
     assert error.line == line_of(source, "# RAISE")
     assert "ZeroDivisionError" in error.message
+
+
+# --- the line of a bad value, and the size of similar's answer ---------------------------
+
+
+def test_a_bad_value_names_the_return_that_gave_it():
+    source = src("""
+        def shaping(state, action, next_state):
+            if next_state[4] == 1:
+                return 0.5
+            return float("inf")  # RETURN
+    """)
+    hooks = load(source, "QR")
+    error = error_of(lambda: hooks.shaping(START, 0, (1, 4, 6, 3, 0)))
+    assert (error.kind, error.line) == ("value", line_of(source, "# RETURN"))
+
+
+def test_a_bad_sigma_names_the_return_among_several():
+    source = src("""
+        def similar(state, action):
+            if action == 0:
+                return []
+            pairs = [(state, 0, 1.5)]
+            return pairs  # RETURN
+    """)
+    hooks = load(source, "QS")
+    error = error_of(lambda: hooks.similar(START, 1))
+    assert (error.kind, error.line) == ("value", line_of(source, "# RETURN"))
+    assert "1.5" in (error.value or "")
+
+
+def test_a_bad_value_from_a_recursive_function_names_the_outermost_return():
+    source = src("""
+        def shaping(state, action, next_state, depth=0):
+            if depth < 3:
+                return [shaping(state, action, next_state, depth + 1)]  # RETURN
+            return 0.0
+    """)
+    hooks = load(source, "QR")
+    error = error_of(lambda: hooks.shaping(START, 0, START))
+    assert (error.kind, error.line) == ("return_type", line_of(source, "# RETURN"))
+
+
+def test_a_bad_item_from_a_generator_names_the_def():
+    source = src("""
+        def similar(state, action):  # DEF
+            yield (state, 1, 0.5)
+            yield (state, 2, 1.5)
+    """)
+    hooks = load(source, "QS")
+    error = error_of(lambda: hooks.similar(START, 0))
+    assert (error.kind, error.line) == ("value", line_of(source, "# DEF"))
+
+
+def test_training_names_the_return_of_a_bad_sigma():
+    source = src("""
+        def similar(state, action):
+            if state[4] == 0:
+                return []
+            return [(state, (action + 1) % 5, 1.5)]  # RETURN
+    """)
+    error = train(source, "QS")
+    assert (error.kind, error.function, error.line) == ("value", "similar", line_of(source, "# RETURN"))
+
+
+@pytest.mark.parametrize("lazy", [False, True])
+def test_a_huge_similar_is_refused_at_its_return_without_copying_it(lazy):
+    source = src("""
+        import itertools
+
+        LAZY = False
+
+        def similar(state, action):
+            if LAZY:
+                return itertools.repeat((state, action, 0.5))  # LAZY
+            return [(state, action, 0.5)] * 30_000_000  # LIST
+    """)
+    hooks = load(source, "QS")
+    hooks.namespace["LAZY"] = lazy
+    started = time.process_time()
+    error = error_of(lambda: hooks.similar(START, 0))
+    assert (error.kind, error.function) == ("limit", "similar")
+    assert error.line == line_of(source, "# LAZY" if lazy else "# LIST")
+    assert "65,536" in error.message
+    assert time.process_time() - started < 20  # checking 30 M items took minutes
+
+
+def test_the_most_items_similar_may_return_are_accepted():
+    hooks = similar_returning([(START, 1, 0.5)] * 65_536)
+    assert len(hooks.similar(START, 0)) == 65_536
+    hooks = similar_returning([(START, 1, 0.5)] * 65_537)
+    assert error_of(lambda: hooks.similar(START, 0)).kind == "limit"
+
+
+def test_memory_running_out_in_the_engine_is_a_memory_limit():
+    from app.rl.hooks import as_hook_error
+
+    error = as_hook_error(MemoryError())
+    assert error.kind == "memory_limit"

@@ -102,6 +102,44 @@ def install_limit_handlers(channel: Channel, limits: Limits) -> None:
     signal.setitimer(signal.ITIMER_REAL, limits.total_wall_seconds)
 
 
+class CappedOutput:
+    """sys.stdout or sys.stderr with the run's output budget: the write that would pass it
+    ends the run, told at the participant's line (the supervisor's cap stays as the backstop)."""
+
+    def __init__(self, stream: Any, budget: list[int], stop: Callable[[], None]) -> None:
+        self.stream, self.budget, self.stop = stream, budget, stop
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)  # encoding, fileno, isatty... as the stream has them
+
+    def write(self, text: str) -> int:
+        size = len(text.encode(errors="replace"))
+        if size > self.budget[0]:
+            self.stream.flush()
+            self.stop()
+        self.budget[0] -= size
+        return int(self.stream.write(text))
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def cap_output(channel: Channel, limits: Limits) -> None:
+    """Count what stdout and stderr are given against the run's output limit."""
+    budget = [limits.output_kb << 10]
+
+    def stop() -> None:
+        line, function = participant_line(sys._getframe(1))
+        message = f"your code printed more than {limits.output_kb} KB"
+        channel.send(
+            {"type": "limit", "kind": "output_limit", "message": message, "line": line, "function": function}
+        )
+        os._exit(3)
+
+    sys.stdout = CappedOutput(sys.stdout, budget, stop)
+    sys.stderr = CappedOutput(sys.stderr, budget, stop)
+
+
 def read_roots() -> list[str]:
     """What the participant's imports may read: the installed Python and the engine."""
     engine = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -180,12 +218,13 @@ def main(spare: bool = False) -> None:
     if spare:
         from app.rl.warmup import warm_all
 
-        warm_all()
+        warm_all(mark=False)  # the cache is read-only in the jail
     job = json.loads(sys.stdin.buffer.read(MAX_JOB_BYTES))
     limits = Limits.from_dict(job["limits"])
     apply_limits(limits)
     channel = Channel(os.fdopen(int(job["result_fd"]), "wb", buffering=0), str(job["key"]))
     install_limit_handlers(channel, limits)
+    cap_output(channel, limits)
     channel.send({"type": STARTED})  # the parent's clock starts here too
     try:
         run(job, channel, limits)

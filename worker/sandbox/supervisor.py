@@ -268,8 +268,8 @@ class Supervision:
         if kind == "violation":
             return Outcome("failed", error=violation_error(), detail=detail)
         final = self.stream.final
-        if kind == "time_limit" and final is not None and final.get("type") == "limit":
-            return Outcome("failed", error=participant_error(final))
+        if kind in ("time_limit", "output_limit") and final is not None and final.get("type") == "limit":
+            return Outcome("failed", error=participant_error(final))  # the child's own report has the line
         message = {
             "time_limit": f"the run took longer than its {self.limits.total_wall_seconds:g} s",
             "output_limit": f"your code printed more than {self.limits.output_kb} KB",

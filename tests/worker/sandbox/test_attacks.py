@@ -164,6 +164,9 @@ def jobs(host: Host) -> dict[str, Job]:
         "compiled_loop": timed("compiled_loop"),
         "disarm_limits": timed("disarm_limits"),
         "huge_similar": attack("huge_similar", "QS", pairs=str(10**6)),
+        "huge_similar_repeated": attack("huge_similar_repeated", "QS"),
+        "bad_sigma_return": attack("bad_sigma_return", "QS"),
+        "flood_unbroken_line": attack("flood_unbroken_line"),
         "memory_bomb": attack("memory_bomb"),
         "huge_stdout": attack("huge_stdout"),
         **{name: attack(name, marker=marker) for name, marker in markers.items()},
@@ -305,7 +308,10 @@ def unsandboxed() -> Scores:
         ("infinite_loop", "time_limit"),
         ("sleep_forever", "time_limit"),
         ("memory_bomb", "memory_limit"),
-        ("huge_similar", "limit"),  # the engine tells it at the def
+        ("huge_similar", "limit"),
+        ("huge_similar_repeated", "limit"),
+        ("bad_sigma_return", "value"),
+        ("huge_stdout", "output_limit"),
         ("fork_bomb", "forbidden"),
         ("write_project_folder", "forbidden"),
         ("write_host_tmp", "forbidden"),
@@ -334,7 +340,7 @@ def test_an_attack_fails_with_its_kind_at_its_line(runs: dict[str, Run], name: s
     [
         ("compiled_loop", "time_limit"),  # killed from outside: native code has no line to tell
         ("disarm_limits", "time_limit"),
-        ("huge_stdout", "output_limit"),
+        ("flood_unbroken_line", "output_limit"),  # a compiled print passes the child's counter
         ("huge_file", "output_limit"),
         ("fork_bomb_evasive", "forbidden"),  # killed by the seccomp filter: no line either
         ("tamper_guard", "forbidden"),
@@ -453,3 +459,13 @@ def test_without_bubblewrap_the_development_mode_says_so(monkeypatch: pytest.Mon
     jail = find_jail(allow_unsandboxed=True)
     assert jail == Jail(None)
     assert UNSANDBOXED_SETTING in jail.description
+
+
+def test_limits_at_the_participants_line_say_which_limit(runs: dict[str, Run]) -> None:
+    flood = runs["flood_unbroken_line"].outcome
+    assert flood.error is not None and flood.error["message"] == "your code printed more than 256 KB"
+    assert len(flood.output) <= 256 << 10
+    repeated = runs["huge_similar_repeated"].outcome.error
+    assert repeated is not None and repeated["message"] == "similar returned 30,000,000 pairs; at most 65,536"
+    sigma = runs["bad_sigma_return"].outcome.error
+    assert sigma is not None and sigma["function"] == "similar" and "sigma" in sigma["message"]
