@@ -122,7 +122,8 @@ def participants_add(slug: str, count: int, as_json: bool) -> None:
             raise click.ClickException(str(error)) from None
         rows = [
             {
-                "code": e.participant.code,
+                "pseudonym": e.participant.pseudonym,
+                "code": e.code,
                 "link": participant_link(settings, e.token),
                 "group": e.participant.group_key,
                 "order": e.participant.condition_order,
@@ -132,9 +133,10 @@ def participants_add(slug: str, count: int, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
-    table = Table("code", "link", "group", "order")
+    table = Table("pseudonym", "code", "link", "group", "order")
     for row in rows:
-        table.add_row(str(row["code"]), str(row["link"]), str(row["group"]), " → ".join(row["order"]))
+        cells = (str(row[key]) for key in ("pseudonym", "code", "link", "group"))
+        table.add_row(*cells, " → ".join(row["order"]))
     Console().print(table)
 
 
@@ -166,16 +168,16 @@ def session_clock() -> None:
     """A participant's session clock: pause, resume, extend (each with a reason, audited)."""
 
 
-def change_clock(code: str, change: str, reason: str, minutes: float = 0) -> None:
+def change_clock(who: str, change: str, reason: str, minutes: float = 0) -> None:
     """Apply one clock change to the participant's current session."""
     from app.editor import service as editor
-    from app.participation.service import by_code, session_of
+    from app.participation.service import by_code, by_pseudonym, session_of
 
     with database()() as db, db.begin():
-        participant = by_code(db, code)
+        participant = by_pseudonym(db, who) or by_code(db, who)
         session = None if participant is None else session_of(db, participant)
         if session is None:
-            raise click.ClickException(f"no participant with the code {code!r}")
+            raise click.ClickException(f"no participant {who!r} (a pseudonym such as P0007, or a code)")
         try:
             if change == "extend":
                 editor.extend(db, session, "cli", minutes, reason)
@@ -184,32 +186,32 @@ def change_clock(code: str, change: str, reason: str, minutes: float = 0) -> Non
         except (ValueError, Conflict) as error:
             raise click.ClickException(str(error)) from None
         left = editor.remaining_seconds(session)
-    console.print(f"{code}: {change} done; {'no limit' if left is None else f'{left / 60:.1f} min left'}")
+    console.print(f"{who}: {change} done; {'no limit' if left is None else f'{left / 60:.1f} min left'}")
 
 
 @session_clock.command("pause")
-@click.argument("code")
+@click.argument("participant")
 @click.option("--reason", required=True)
-def session_pause(code: str, reason: str) -> None:
-    """Stop the clock of the participant's current session."""
-    change_clock(code, "pause", reason)
+def session_pause(participant: str, reason: str) -> None:
+    """Stop the clock of the current session of PARTICIPANT (pseudonym or code)."""
+    change_clock(participant, "pause", reason)
 
 
 @session_clock.command("resume")
-@click.argument("code")
+@click.argument("participant")
 @click.option("--reason", required=True)
-def session_resume(code: str, reason: str) -> None:
-    """Restart a paused clock (the deadline moves on by the pause)."""
-    change_clock(code, "resume", reason)
+def session_resume(participant: str, reason: str) -> None:
+    """Restart PARTICIPANT's paused clock (the deadline moves on by the pause)."""
+    change_clock(participant, "resume", reason)
 
 
 @session_clock.command("extend")
-@click.argument("code")
+@click.argument("participant")
 @click.option("--minutes", required=True, type=float)
 @click.option("--reason", required=True)
-def session_extend(code: str, minutes: float, reason: str) -> None:
-    """Give the participant's current session more time."""
-    change_clock(code, "extend", reason, minutes)
+def session_extend(participant: str, minutes: float, reason: str) -> None:
+    """Give PARTICIPANT's current session more time."""
+    change_clock(participant, "extend", reason, minutes)
 
 
 COMMANDS = (serve, study, participants, researcher, session_clock)

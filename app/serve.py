@@ -97,7 +97,7 @@ def demo_participants(db: Session, settings: Settings) -> tuple[list[str], list[
         if version is None:
             raise RuntimeError(f"the demo study is missing from {STUDIES_DIR}")
         enrolled = enrol(db, version, DEMO_PARTICIPANTS)
-        saved = {"tokens": [e.token for e in enrolled], "codes": [e.participant.code for e in enrolled]}
+        saved = {"tokens": [e.token for e in enrolled], "codes": [e.code for e in enrolled]}
         write_private(path, json.dumps(saved))
     saved = json.loads(path.read_text())
     return [participant_link(settings, token) for token in saved["tokens"]], saved["codes"]

@@ -331,6 +331,10 @@ def alive(pid: int) -> bool:
         return False
 
 
+ENTERING_AT_ONCE = 10
+"""Participants joining at the same moment (below the anonymous per-address bound of 20)."""
+
+
 async def simulate(
     base_url: str, tokens: list[str], seconds: float, log: Log, hostile: bool = False
 ) -> list[Tally]:
@@ -338,7 +342,12 @@ async def simulate(
     ``hostile``, twice: the last participant idle, then attacking. A tally per phase."""
     clients = [httpx.AsyncClient(base_url=base_url, timeout=30) for _ in tokens]
     try:
-        editors = await asyncio.gather(*(enter_editor(c, t) for c, t in zip(clients, tokens, strict=True)))
+        # All of them come from one address, like a lab behind one router: before they sign in, the
+        # address's bound on open requests (ADDRESS_REQUESTS_IN_FLIGHT) is theirs to share.
+        door = asyncio.Semaphore(ENTERING_AT_ONCE)
+        editors = await asyncio.gather(
+            *(enter_editor(c, t, door) for c, t in zip(clients, tokens, strict=True))
+        )
         honest, attacker = (editors[:-1], editors[-1]) if hostile and len(editors) > 1 else (editors, None)
         tallies = []
         for active in (False, True) if attacker else (False,):
@@ -398,9 +407,10 @@ async def hold_stream(client: httpx.AsyncClient, run_id: int | None, tally: Tall
         await asyncio.sleep(0.2)
 
 
-async def enter_editor(client: httpx.AsyncClient, token: str) -> Participant:
+async def enter_editor(client: httpx.AsyncClient, token: str, door: asyncio.Semaphore) -> Participant:
     """Join by link, consent, skip the optional questions, read the tutorial: the editor's page."""
-    page = await client.get(f"/join/{token}", follow_redirects=True)
+    async with door:
+        page = await client.get(f"/join/{token}", follow_redirects=True)
     page = await submit_form(client, page, "/s/consent", {"agree": "yes"})
     page = await submit_form(client, page, "/s/demographics", {})
     page = await submit_form(client, page, "/s/tutorial", {})

@@ -16,7 +16,8 @@ from app.core.config import Settings
 from app.core.hashing import text_sha256
 
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"
-"""No 0/O or 1/I: codes are read aloud and typed on lab machines."""
+"""No 0/O or 1/I: codes are read aloud and typed on lab machines; 32 letters, so a byte modulo
+their number picks each one evenly."""
 CODE_LENGTH = 8
 CSRF_FIELD = "csrf_token"
 CSRF_HEADER = "X-CSRF-Token"
@@ -53,10 +54,26 @@ def token_sha256(token: str) -> str:
     return text_sha256(token)
 
 
-def new_code() -> str:
-    """A short pseudonymous code such as ``K7MQ-2XPA`` (40 bits)."""
-    raw = "".join(secrets.choice(CODE_ALPHABET) for _ in range(CODE_LENGTH))
+CODE_SCRYPT = {"n": 2**12, "r": 8, "p": 1}
+CODE_SALT = b"sasslab participant code"
+"""A code has 40 bits: a fast hash of it is undone by trying them all, scrypt makes that take
+years. The salt is fixed so the same code always finds its row (about 10 ms a lookup)."""
+
+
+def code_of_token(token: str) -> str:
+    """The participant code that goes with a personal link's secret, such as ``K7MQ-2XPA``.
+
+    Derived, so that signing in by link can show the code without it being stored; a copy of
+    the database holds only the token's SHA-256, which says nothing of this other digest.
+    """
+    digest = hashlib.sha256(b"participant code\0" + token.encode()).digest()
+    raw = "".join(CODE_ALPHABET[byte % len(CODE_ALPHABET)] for byte in digest[:CODE_LENGTH])
     return f"{raw[:4]}-{raw[4:]}"
+
+
+def code_digest(code: str) -> str:
+    """What is stored of a participant code (normalised): its scrypt digest, in hex."""
+    return hashlib.scrypt(normalise_code(code).encode(), salt=CODE_SALT, dklen=32, **CODE_SCRYPT).hex()
 
 
 def normalise_code(typed: str) -> str:

@@ -40,8 +40,8 @@ class Participant(Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     study_version_id: Mapped[int] = mapped_column(ForeignKey("study_versions.id"), index=True)
-    code: Mapped[str] = mapped_column(String(16), unique=True)
-    """The short pseudonymous code typed on a lab machine; also the pseudonym in exports."""
+    code_digest: Mapped[str] = mapped_column(String(64), unique=True)
+    """Of the short code typed on a lab machine (security.code_digest); the code is never stored."""
     token_sha256: Mapped[str] = mapped_column(String(64), unique=True)
     """Of the personal link's secret; the secret itself is never stored."""
     enrolment: Mapped[int]
@@ -63,6 +63,11 @@ class Participant(Base):
 
     consent: Mapped[Consent | None] = relationship(back_populates="participant")
     demographics: Mapped[Demographics | None] = relationship(back_populates="participant")
+
+    @property
+    def pseudonym(self) -> str:
+        """How researchers' pages and exports name the participant: not their code, which signs in."""
+        return f"P{self.id:04d}"
 
 
 class Consent(Base):

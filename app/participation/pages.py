@@ -57,7 +57,9 @@ class PageContext:
         """A participant page with the study's and session's basics filled in."""
         base = {
             "study_title": self.study.title,
-            "participant_code": self.participant.code,
+            "participant_signed_in": True,
+            "participant_code": self.request.session.get("code"),  # known when signed in here
+            "pseudonym": self.participant.pseudonym,
             "page": self.participant.page,
             "session_number": self.participant.session_number,
             "session_count": self.study.session_count(),

@@ -10,7 +10,7 @@ from fastapi.responses import RedirectResponse, Response
 from sqlalchemy.orm import Session
 
 from app.core.errors import FormErrors
-from app.core.security import limiter, verify_csrf
+from app.core.security import code_digest, code_of_token, limiter, normalise_code, verify_csrf
 from app.core.templating import render
 from app.deps import CurrentGroup, CurrentParticipant, CurrentStudy, DbDep, PostedForm, SettingsDep
 from app.models import Participant, StudySession
@@ -61,7 +61,7 @@ def join_by_code(request: Request, form: PostedForm, db: DbDep, settings: Settin
             {"errors": {"code": "No participant has this code; check it and try again."}, "code": code},
             status_code=400,
         )
-    return sign_in(request, participant)
+    return sign_in(request, participant, normalise_code(code))
 
 
 @router.get("/join/{token}")
@@ -70,14 +70,19 @@ def join_by_link(token: str, request: Request, db: DbDep) -> Response:
     participant = service.by_token(db, token)
     if participant is None:
         raise HTTPException(404, "This link is not valid. Ask the researcher for your link or code.")
-    return sign_in(request, participant)
+    code = code_of_token(token)
+    # Participants enrolled before codes were derived from links have another code: unknown here.
+    return sign_in(request, participant, code if code_digest(code) == participant.code_digest else None)
 
 
-def sign_in(request: Request, participant: Participant) -> Response:
-    """Remember the participant in this browser's signed cookie (replacing anyone before)."""
+def sign_in(request: Request, participant: Participant, code: str | None) -> Response:
+    """Remember the participant (and their code, to show it) in this browser's signed cookie,
+    replacing anyone before."""
     request.session.clear()
     request.session["participant_id"] = participant.id
     request.session["epoch"] = participant.session_epoch
+    if code is not None:
+        request.session["code"] = code
     return see_other("/s/")
 
 

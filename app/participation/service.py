@@ -9,6 +9,7 @@ the same page; the deadline scheduler applies them for the browsers that are gon
 from __future__ import annotations
 
 import random
+import re
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
-from app.core.security import new_code, new_token, normalise_code, token_sha256
+from app.core.security import code_digest, code_of_token, new_token, token_sha256
 from app.editor import service as editor
 from app.models import AuditEvent, Page, PageEvent, Participant, SessionStatus, StudySession, StudyVersion
 from app.participation import flow
@@ -36,6 +37,11 @@ class Enrolment:
     participant: Participant
     token: str
 
+    @property
+    def code(self) -> str:
+        """The participant's code (the link's other form, never stored either)."""
+        return code_of_token(self.token)
+
 
 def enrol(db: Session, version: StudyVersion, count: int = 1) -> list[Enrolment]:
     """Enrol ``count`` participants, each given the least-used group and condition order."""
@@ -51,10 +57,10 @@ def enrol_one(db: Session, version: StudyVersion, study: StudyFile) -> Enrolment
         db.scalar(select(func.max(Participant.enrolment)).where(Participant.study_version_id == version.id))
         or 0
     ) + 1
-    token = new_token()
+    token, digest = unused_token(db)
     participant = Participant(
         study_version_id=version.id,
-        code=unused_code(db),
+        code_digest=digest,
         token_sha256=token_sha256(token),
         enrolment=number,
         group_key=group.key,
@@ -69,12 +75,14 @@ def enrol_one(db: Session, version: StudyVersion, study: StudyFile) -> Enrolment
     return Enrolment(participant, token)
 
 
-def unused_code(db: Session) -> str:
-    """A participant code nobody has (a clash among 2^40 codes is rare, not impossible)."""
+def unused_token(db: Session) -> tuple[str, str]:
+    """A fresh link secret whose code nobody has (a clash among 2^40 codes is rare, not
+    impossible), and that code's digest."""
     while True:
-        code = new_code()
-        if db.scalar(select(Participant.id).where(Participant.code == code)) is None:
-            return code
+        token = new_token()
+        digest = code_digest(code_of_token(token))
+        if db.scalar(select(Participant.id).where(Participant.code_digest == digest)) is None:
+            return token, digest
 
 
 def assign(db: Session, version: StudyVersion, study: StudyFile) -> tuple[Group, int, tuple[str, ...]]:
@@ -126,7 +134,13 @@ def by_token(db: Session, token: str) -> Participant | None:
 
 def by_code(db: Session, typed: str) -> Participant | None:
     """The participant with this code, however it was typed."""
-    return db.scalar(select(Participant).where(Participant.code == normalise_code(typed)))
+    return db.scalar(select(Participant).where(Participant.code_digest == code_digest(typed)))
+
+
+def by_pseudonym(db: Session, typed: str) -> Participant | None:
+    """The participant researchers see as ``P0007`` (any case, leading zeros optional)."""
+    match = re.fullmatch(r"P(\d{1,9})", typed.strip().upper())
+    return None if match is None else db.get(Participant, int(match.group(1)))
 
 
 def session_of(db: Session, participant: Participant, number: int | None = None) -> StudySession | None:

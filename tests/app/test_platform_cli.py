@@ -93,7 +93,8 @@ def test_a_session_clock_is_paused_and_extended_with_reasons(data: str) -> None:
     from app.models import AuditEvent, StudySession
 
     sasslab("study", "load", str(STUDIES_DIR / "demo.toml"))
-    code = json.loads(sasslab("participants", "add", "demo", "--json").stdout)[0]["code"]
+    added = json.loads(sasslab("participants", "add", "demo", "--json").stdout)[0]
+    code, pseudonym = added["code"], added["pseudonym"]
     assert sasslab("session", "pause", code, "--reason", "too early").exit_code == 1, "not editing yet"
     with make_session_factory(make_engine(data))() as db, db.begin():
         session = db.scalar(select(StudySession).where(StudySession.number == 1))
@@ -101,6 +102,6 @@ def test_a_session_clock_is_paused_and_extended_with_reasons(data: str) -> None:
         start_editing(session)
     assert "min left" in sasslab("session", "extend", code, "--minutes", "5", "--reason", "slow queue").output
     assert sasslab("session", "pause", code, "--reason", "fire alarm").exit_code == 0
-    assert sasslab("session", "resume", code, "--reason", "back").exit_code == 0
+    assert sasslab("session", "resume", pseudonym.lower(), "--reason", "back").exit_code == 0
     assert sasslab("session", "pause", "ZZZZ-ZZZZ", "--reason", "x").exit_code == 1
     assert count(data, AuditEvent) == 3

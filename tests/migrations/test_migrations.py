@@ -11,12 +11,15 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
+from alembic.util import CommandError
 from sqlalchemy import inspect, text, update
 from sqlalchemy.exc import IntegrityError
 
 from app.core.config import get_settings
 from app.core.db import alembic_config, make_engine, make_session_factory, upgrade
+from app.core.security import code_digest
 from app.models import Base, Participant, Run, StudySession
+from app.participation.service import by_code
 from tests.fixtures.runs import make_batch, make_run, make_session
 
 pytestmark = pytest.mark.db
@@ -152,12 +155,54 @@ def test_upgrade_without_a_url_migrates_the_configured_database(
 def test_offline_mode_writes_the_sql(database_url: str) -> None:
     config = alembic_config(database_url)
     config.output_buffer = io.StringIO()
-    # SQLite adds a foreign key by copying the table (0002), which needs a live database.
-    target = "0001" if database_url.startswith("sqlite") else "head"
+    # SQLite adds a foreign key by copying the table (0002), which needs a live database;
+    # 0006 hashes stored codes in Python, which SQL cannot.
+    target = "0001" if database_url.startswith("sqlite") else "0005"
     command.upgrade(config, target, sql=True)
     sql = config.output_buffer.getvalue()
     assert "CREATE TABLE run_batches" in sql
     assert table_names(database_url) <= {"alembic_version"}
+
+
+def test_offline_mode_stops_at_the_code_digests_with_a_message(database_url: str) -> None:
+    if database_url.startswith("sqlite"):
+        pytest.skip("SQLite's offline mode stops earlier, at 0002")
+    config = alembic_config(database_url)
+    config.output_buffer = io.StringIO()
+    with pytest.raises(CommandError, match="run it against the database"):
+        command.upgrade(config, "head", sql=True)
+    assert table_names(database_url) <= {"alembic_version"}
+
+
+def test_stored_codes_become_their_digests_and_sign_in_still_works(database_url: str) -> None:
+    command.upgrade(alembic_config(database_url), "0005")
+    engine = make_engine(database_url)
+    with engine.begin() as connection:
+        connection.execute(
+            text("INSERT INTO studies (slug, title, created_at) VALUES ('s', 'S', CURRENT_TIMESTAMP)")
+        )
+        connection.execute(
+            text(
+                "INSERT INTO study_versions (study_id, number, definition, source, sha256, created_at)"
+                " VALUES (1, 1, '{}', '', 'x', CURRENT_TIMESTAMP)"
+            )
+        )
+        connection.execute(
+            text(
+                "INSERT INTO participants (study_version_id, code, token_sha256, enrolment, group_key,"
+                " condition_order, order_index, page, session_number, enrolled_at)"
+                " VALUES (1, 'K7MQ-2XPA', 't', 1, 'g', '[]', 0, 'consent', 1, CURRENT_TIMESTAMP)"
+            )
+        )
+    upgrade(database_url)
+    with make_session_factory(engine)() as session:
+        participant = session.query(Participant).one()
+        assert participant.code_digest == code_digest("k7mq 2xpa")
+        assert by_code(session, "K7MQ2XPA") is participant
+    command.downgrade(alembic_config(database_url), "0005")
+    with engine.connect() as connection:
+        assert connection.execute(text("SELECT code FROM participants")).scalar_one() == "P0001"
+    engine.dispose()
 
 
 def test_the_procedure_rename_keeps_stored_runs_and_their_requests(database_url: str) -> None:

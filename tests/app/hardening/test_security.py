@@ -54,7 +54,7 @@ def test_a_room_joining_from_one_address_is_not_limited_only_wrong_codes_count(
     for enrolled in room:
         bot = Bot(app)
         bot.open("/join")
-        bot.submit("/join", {"code": enrolled.participant.code.lower()})
+        bot.submit("/join", {"code": enrolled.code.lower()})
         assert bot.path == "/s/consent", "every participant of the room gets in"
     guesser = Bot(app)
     guesser.open("/join")

@@ -15,6 +15,7 @@ from sqlalchemy import Engine, select
 from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory, utcnow
+from app.core.security import code_digest
 from app.main import sweep_deadlines
 from app.models import (
     AuditEvent,
@@ -109,12 +110,24 @@ def test_join_by_code_however_typed(app: FastAPI, db: Session) -> None:
     enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
     bot = Bot(app)
     bot.open("/join")
-    typed = enrolled.participant.code.lower().replace("-", " ")
+    typed = enrolled.code.lower().replace("-", " ")
     bot.submit("/join", {"code": typed})
     assert bot.path == "/s/consent"
+    assert enrolled.code in bot.page.text, "the consent page shows the code to keep"  # type: ignore[union-attr]
     wrong = Bot(app)
     wrong.open("/join")
     assert wrong.submit("/join", {"code": "ZZZZ-ZZZZ"}).status_code == 400
+
+
+def test_the_database_holds_no_participant_code_and_a_link_shows_its_code(app: FastAPI, db: Session) -> None:
+    enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
+    stored = db.execute(select(Participant.__table__)).mappings().one()
+    normalised = enrolled.code.replace("-", "")
+    assert not any(normalised in str(value) or enrolled.code in str(value) for value in stored.values())
+    assert stored["code_digest"] == code_digest(enrolled.code)
+    bot = Bot(app)
+    bot.open(link(enrolled.token))
+    assert enrolled.code in bot.page.text  # type: ignore[union-attr]
 
 
 def test_forms_and_api_calls_need_the_csrf_token(app: FastAPI, db: Session) -> None:
@@ -305,7 +318,7 @@ def test_24_participants_of_experiment_2_get_every_order_equally_often(db: Sessi
     enrolled = enrol_committed(db, version, 24)
     orders = Counter(tuple(e.participant.condition_order) for e in enrolled)
     assert len(orders) == 6 and set(orders.values()) == {4}
-    assert len({e.participant.code for e in enrolled}) == 24
+    assert len({e.code for e in enrolled}) == len({e.participant.code_digest for e in enrolled}) == 24
 
 
 def test_a_withdrawn_participants_order_is_given_to_the_next(db: Session) -> None:

@@ -26,8 +26,9 @@ def test_sign_in_then_the_overview_shows_participants(engine: Engine, db: Sessio
     assert bot.submit("/researcher/login", {"username": "ada", "password": "wrong"}).status_code == 400
     bot.submit("/researcher/login", {"username": "ada", "password": "a long password"})
     assert bot.path == "/researcher"
-    for e in enrolled:
-        assert e.participant.code in bot.page.text  # type: ignore[union-attr]
+    for e in enrolled:  # researchers see pseudonyms, never the codes that sign participants in
+        assert e.participant.pseudonym in bot.page.text  # type: ignore[union-attr]
+        assert e.code not in bot.page.text  # type: ignore[union-attr]
     participant = Bot(app)
     participant.open(f"/join/{enrolled[0].token}")
     assert participant.open("/researcher").url.path == "/researcher/login"
