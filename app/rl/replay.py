@@ -179,48 +179,60 @@ def soccer_outcome(reward: int, moves: int) -> str:
 
 
 def pursuit_game(policy: GreedyPolicy, options: Any, rng: np.random.Generator, recorder: Recorder) -> Replay:
-    """A greedy pursuit game of both predators (PursuitEnv's draws, in order)."""
-    del options  # no Pursuit option changes a greedy game
+    """A greedy pursuit game of both predators (the compiled loop's draws, in order).
+
+    With ``study_timing`` each predator chooses its next action right after its own move, as
+    the agent was trained and tested; otherwise both choose from the iteration's end.
+    """
+    study_timing = isinstance(options, PursuitOptions) and options.study_timing
     env = pursuit.PursuitEnv()
     env.reset(rng=rng)
     prey, predators = env.prey, list(env.predators)
     recorder.add((*predators, prey))
-    states = env.observations()
-    actions = [policy.act(0, states[0], rng), policy.act(1, states[1], rng)]
+    actions = [policy.act(i, seen_by(i, predators, prey), rng) for i in (0, 1)]
     iterations, caught_by = 0, 0
     while True:
         prey_action = pursuit.prey_action(prey, predators[0], predators[1], rng)
         prey = pursuit.prey_target(prey, prey_action, predators[0], predators[1])
-        caught_by = move_predators(predators, actions, prey)
+        taken = list(actions)
+        for i in (0, 1):
+            if move_predator(predators, i, taken[i], prey):
+                caught_by = i + 1
+                break
+            if study_timing:
+                actions[i] = policy.act(i, seen_by(i, predators, prey), rng)
         iterations += 1
         recorder.add(
             (*predators, prey),
             t=iterations,
-            actions=list(actions),
+            actions=taken,
             prey_action=prey_action,
             caught_by=caught_by,
             reward=int(caught_by > 0),
         )
         if caught_by or iterations >= pursuit.MAX_ITERATIONS:
             break
-        first, second = predators
-        states = pursuit.observe(first, second, prey), pursuit.observe(second, first, prey)
-        actions = [policy.act(0, states[0], rng), policy.act(1, states[1], rng)]
+        if not study_timing:
+            actions = [policy.act(i, seen_by(i, predators, prey), rng) for i in (0, 1)]
     return Replay(
         PURSUIT_ID, recorder.frames, pursuit_outcome(caught_by, iterations), recorder.truncated, iterations
     )
 
 
-def move_predators(predators: list[pursuit.Cell], actions: list[int], prey: pursuit.Cell) -> int:
-    """Predator 1 then 2 move (PursuitEnv.step's rules); the one that caught the prey, or 0."""
-    for i, action in enumerate(actions):
-        target = pursuit.moved(predators[i], action)
-        if target == prey:
-            predators[i] = target
-            return i + 1
-        if target != predators[1 - i]:
-            predators[i] = target
-    return 0
+def seen_by(predator: int, predators: list[pursuit.Cell], prey: pursuit.Cell) -> tuple[int, ...]:
+    """What predator 0 or 1 observes."""
+    return pursuit.observe(predators[predator], predators[1 - predator], prey)
+
+
+def move_predator(predators: list[pursuit.Cell], i: int, action: int, prey: pursuit.Cell) -> bool:
+    """Predator ``i`` moves (PursuitEnv's rules: blocked by the other); True if it caught the prey."""
+    target = pursuit.moved(predators[i], action)
+    if target == prey:
+        predators[i] = target
+        return True
+    if target != predators[1 - i]:
+        predators[i] = target
+    return False
 
 
 def pursuit_outcome(caught_by: int, iterations: int) -> str:

@@ -29,11 +29,13 @@ def trained(
     games: int = 300,
     tile_coding: bool = False,
     seed: int = 1,
+    options: dict[str, bool] | None = None,
 ) -> Trainer:
     """An agent trained for ``games`` games on the compiled path."""
     domain = get_domain(domain_name)
     learner = PURSUIT_TILES_LEARNER if tile_coding else domain.learner
-    spec = AgentSpec(condition, learner, domain.default_options(), tile_coding=tile_coding)
+    chosen = domain.options_type(**(options or {}))
+    spec = AgentSpec(condition, learner, chosen, tile_coding=tile_coding)
     hooks = (
         load_hooks(source, condition, domain.rules, tile_coding=tile_coding) if source is not None else None
     )
@@ -129,25 +131,29 @@ def test_a_pursuit_replay_is_a_legal_game_to_a_capture_or_the_cap(pursuit_q: Tra
 # --- the compiled loop's own game ------------------------------------------------------------
 
 
+STUDY_TIMING = {"study_timing": True}
 CASES = {
-    "soccer Q": ("soccer", "Q", None, False),
-    "soccer QS": ("soccer", "QS", "soccer/qs_shift_mirror.py", False),
-    "soccer QA": ("soccer", "QA", "soccer/qa_distance.py", False),
-    "pursuit Q": ("pursuit", "Q", None, False),
-    "pursuit QA": ("pursuit", "QA", "pursuit/qa_relative.py", False),
-    "pursuit QA tiles": ("pursuit", "QA", "pursuit/qa_tiles_brys.py", True),
+    "soccer Q": ("soccer", "Q", None, False, None),
+    "soccer QS": ("soccer", "QS", "soccer/qs_shift_mirror.py", False, None),
+    "soccer QA": ("soccer", "QA", "soccer/qa_distance.py", False, None),
+    "pursuit Q": ("pursuit", "Q", None, False, None),
+    "pursuit QA": ("pursuit", "QA", "pursuit/qa_relative.py", False, None),
+    "pursuit QA tiles": ("pursuit", "QA", "pursuit/qa_tiles_brys.py", True, None),
+    "pursuit Q study_timing": ("pursuit", "Q", None, False, STUDY_TIMING),
+    "pursuit QR study_timing": ("pursuit", "QR", "pursuit/qr_toward_prey.py", False, STUDY_TIMING),
 }
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_the_replay_is_the_game_the_compiled_loop_plays_with_the_same_generator(case: str) -> None:
-    domain, condition, path, tiles = CASES[case]
+    domain, condition, path, tiles, options = CASES[case]
     trainer = trained(
         domain,
         condition,
         reference(path) if path else None,
         games=200 if domain == "soccer" else 60,
         tile_coding=tiles,
+        options=options,
     )
     for seed in range(4):
         replay = play_replay(trainer, replay_rng(seed), max_frames=1)
