@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import os
-import selectors
-import threading
-
 from app.rl.frames import frame_of
 from app.rl.limits import limits_for
 from app.rl.replay import MAX_FRAMES
+from tests.fixtures.pipes import feed_result_pipe
 from worker.sandbox.supervisor import Child, Supervision
 from worker.sandbox.wire import MAX_LINE_BYTES, StreamCheck, decode, encode
 
@@ -62,18 +59,6 @@ def test_the_supervisor_reads_such_a_line_in_pieces_as_one_record() -> None:
         Child.__new__(Child), request, limits_for("pursuit-v1", "test"), lambda batches: None, None
     )
     record = pursuit_test_result()
-    line = encode(record, supervision.key)
-    read_end, write_end = os.pipe()
-    writer = threading.Thread(target=lambda: (os.write(write_end, line), os.close(write_end)))
-    writer.start()  # a pipe holds 64 KB: the line comes in several reads
-    selector = selectors.DefaultSelector()
-    selector.register(read_end, selectors.EVENT_READ)
-    try:
-        while selector.get_map():
-            supervision._read(selector, read_end, "result")
-    finally:
-        writer.join()
-        selector.close()
-        os.close(read_end)
+    feed_result_pipe(supervision, encode(record, supervision.key))
     assert supervision.stopped is None
     assert supervision.stream.final == record

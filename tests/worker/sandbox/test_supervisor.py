@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import os
-import selectors
 import time
 
 from app.rl.limits import limits_for
+from tests.fixtures.pipes import feed_result_pipe
 from worker.sandbox.supervisor import GRACE_SECONDS, LOADING_SECONDS, Child, Supervision
 from worker.sandbox.wire import encode
 
@@ -16,26 +15,12 @@ def supervision() -> Supervision:
     return Supervision(Child.__new__(Child), request, limits_for("soccer-v1", "test"), lambda b: None, None)
 
 
-def read_line(watched: Supervision, line: bytes) -> None:
-    read_end, write_end = os.pipe()
-    os.write(write_end, line)
-    os.close(write_end)
-    selector = selectors.DefaultSelector()
-    selector.register(read_end, selectors.EVENT_READ)
-    try:
-        while selector.get_map():
-            watched._read(selector, read_end, "result")
-    finally:
-        selector.close()
-        os.close(read_end)
-
-
 def test_the_wall_limit_counts_from_the_childs_start_not_from_its_loading() -> None:
     watched = supervision()
     loading_began = time.monotonic()
     watched.deadline = loading_began + LOADING_SECONDS + watched.limits.total_wall_seconds + GRACE_SECONDS
     time.sleep(0.2)  # the engine loads: the participant's clock has not started
-    read_line(watched, encode({"type": "started"}, watched.key))
+    feed_result_pipe(watched, encode({"type": "started"}, watched.key))
     started = time.monotonic()
     assert watched.stopped is None
     assert watched.stream.started
@@ -45,5 +30,5 @@ def test_the_wall_limit_counts_from_the_childs_start_not_from_its_loading() -> N
 
 def test_a_forged_start_after_the_first_is_a_violation() -> None:
     watched = supervision()
-    read_line(watched, encode({"type": "started"}, watched.key) * 2)
+    feed_result_pipe(watched, encode({"type": "started"}, watched.key) * 2)
     assert watched.stopped == ("failed", "violation", "a second start")
