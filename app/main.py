@@ -32,6 +32,7 @@ from app.participation.service import submit_due_sessions
 from app.researchers.router import router as researchers_router
 from app.runs.router import router as runs_router
 from app.runs.service import fail_runs_without_workers
+from app.studies.router import router as studies_router
 
 log = logging.getLogger(__name__)
 STATIC_DIR = PROJECT_ROOT / "app" / "static"
@@ -78,7 +79,7 @@ def create_app(
         https_only=settings.secure_cookies,
     )
     mount_static(app)
-    for router in (participation_router, editor_router, runs_router, researchers_router):
+    for router in (participation_router, editor_router, runs_router, researchers_router, studies_router):
         app.include_router(router)
     add_error_handlers(app)
     return app

@@ -24,7 +24,7 @@ from app.core.config import Settings
 from app.core.db import make_engine, make_session_factory, upgrade
 from app.core.security import write_private
 from app.models import Role, StudyVersion
-from app.participation.service import enrol
+from app.participation.service import enrol, personal_link
 from app.researchers.service import set_password
 from app.studies.schemas import STUDIES_DIR
 from app.studies.service import latest_version, load_study_path
@@ -62,7 +62,7 @@ def proxy_options(settings: Settings) -> dict[str, Any]:
 
 def participant_link(settings: Settings, token: str) -> str:
     """A participant's personal link."""
-    return f"{settings.base_url.rstrip('/')}/join/{token}"
+    return personal_link(settings.base_url, token)
 
 
 def prepare(settings: Settings) -> Welcome:

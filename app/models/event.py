@@ -27,7 +27,7 @@ class PageEvent(Base):
 
 
 class AuditEvent(Base):
-    """Who changed what, when: every action that changes a participant's session."""
+    """Who changed what, when: every action that changes a study, a participant or a session."""
 
     __tablename__ = "audit_events"
 

@@ -127,6 +127,11 @@ def plan_sessions(db: Session, participant: Participant, study: StudyFile, group
     db.flush()
 
 
+def personal_link(base_url: str, token: str) -> str:
+    """A participant's personal link at the address the platform is served at."""
+    return f"{base_url.rstrip('/')}/join/{token}"
+
+
 def by_token(db: Session, token: str) -> Participant | None:
     """The participant whose personal link holds ``token``."""
     return db.scalar(select(Participant).where(Participant.token_sha256 == token_sha256(token)))

@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
 from app.core.hashing import text_sha256
-from app.models import Study, StudyVersion
+from app.models import AuditEvent, Participant, Study, StudyVersion
 from app.studies.schemas import StudyFile, parse_study
 
 
@@ -75,3 +75,39 @@ def freeze(version: StudyVersion) -> None:
     """Mark the version frozen: participants are enrolled under it from now on."""
     if version.frozen_at is None:
         version.frozen_at = utcnow()
+
+
+def load_from_browser(db: Session, text: str, filename: str, actor: str) -> tuple[StudyVersion, bool]:
+    """``load_study`` for a researcher's upload, audited; the version and whether it is new.
+
+    Raises StudyFileError, listing every problem, when the text is not a valid study.
+    """
+    before = latest_version(db, parse_study(text, filename).slug)
+    version = load_study(db, text, filename)
+    is_new = before is None or version.number > before.number
+    db.add(
+        AuditEvent(
+            actor=actor,
+            action="study_loaded" if is_new else "study_unchanged",
+            study_version_id=version.id,
+            detail={"file": filename, "version": version.number, "sha256": version.sha256},
+        )
+    )
+    return version, is_new
+
+
+def versions_of(db: Session, slug: str) -> list[tuple[StudyVersion, int]]:
+    """The study's versions, newest first, each with how many participants it has."""
+    counts = (
+        select(Participant.study_version_id, func.count().label("n"))
+        .group_by(Participant.study_version_id)
+        .subquery()
+    )
+    rows = db.execute(
+        select(StudyVersion, func.coalesce(counts.c.n, 0))
+        .join(Study)
+        .outerjoin(counts, counts.c.study_version_id == StudyVersion.id)
+        .where(Study.slug == slug)
+        .order_by(StudyVersion.number.desc())
+    ).all()
+    return [(version, int(count)) for version, count in rows]

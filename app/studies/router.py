@@ -1,0 +1,132 @@
+"""The researchers' study pages: load a study file from the browser, see its versions, enrol
+participants (their codes and links shown once, as a printable sheet or a CSV)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi.responses import RedirectResponse, Response
+
+from app.core.security import verify_csrf
+from app.core.templating import render
+from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
+from app.models import AuditEvent, Researcher, Role
+from app.participation.service import Enrolment, enrol, personal_link
+from app.studies import service
+from app.studies.schemas import StudyFileError
+
+router = APIRouter(prefix="/researcher/studies", dependencies=[Depends(verify_csrf)])
+
+MAX_ENROLMENT = 500
+"""Participants one form enrols at most (a sheet of slips, printed at once)."""
+STUDY_MANAGERS = (Role.ADMINISTRATOR, Role.RESEARCHER)
+NOT_FOR_ASSISTANTS = "Loading studies and enrolling participants is for researchers and administrators."
+
+
+def study_manager(researcher: CurrentResearcher) -> Researcher:
+    """The signed-in researcher, if their role may load studies and see codes and links."""
+    if researcher.role not in STUDY_MANAGERS:
+        raise HTTPException(403, NOT_FOR_ASSISTANTS)
+    return researcher
+
+
+StudyManager = Annotated[Researcher, Depends(study_manager)]
+
+
+def actor_of(researcher: Researcher) -> str:
+    """How the audit log names a researcher."""
+    return f"researcher:{researcher.id}"
+
+
+@router.get("/load")
+def load_form(request: Request, manager: StudyManager) -> Response:
+    """The form for a study file: pasted, or picked from disk (read into the form by the page)."""
+    return render(request, "studies/load.html", {"researcher": manager, "text": "", "filename": ""})
+
+
+@router.post("/load")
+def load(request: Request, manager: StudyManager, form: PostedForm, db: DbDep) -> Response:
+    """Check the study file as `sasslab study check` does; if valid, load it as a version."""
+    text, filename = form.get("study", ""), form.get("filename", "").strip() or "study file"
+    try:
+        version, is_new = service.load_from_browser(db, text, filename, actor_of(manager))
+    except StudyFileError as error:
+        context = {"researcher": manager, "text": text, "filename": filename, "problems": error.problems}
+        return render(request, "studies/load.html", context, status_code=400)
+    outcome = "new" if is_new else "unchanged"
+    return RedirectResponse(f"/researcher/studies/{version.study.slug}?{outcome}={version.number}", 303)
+
+
+@router.get("/{slug}")
+def study_page(request: Request, slug: str, manager: StudyManager, db: DbDep) -> Response:
+    """A study's versions (frozen or not, participants in each) and the enrolment form."""
+    versions = service.versions_of(db, slug)
+    if not versions:
+        raise HTTPException(404, f"No study {slug!r} is loaded.")
+    context = {
+        "researcher": manager,
+        "study": versions[0][0].study,
+        "versions": versions,
+        "loaded": {key: request.query_params.get(key) for key in ("new", "unchanged")},
+        "max_enrolment": MAX_ENROLMENT,
+    }
+    return render(request, "studies/study.html", context)
+
+
+@router.post("/{slug}/enrol")
+def enrol_participants(
+    request: Request, slug: str, manager: StudyManager, form: PostedForm, db: DbDep, settings: SettingsDep
+) -> Response:
+    """Enrol N participants in the newest version: their slips to print, or a CSV to save."""
+    count = parse_count(form.get("count", ""))
+    version = service.latest_version(db, slug)
+    if version is None:
+        raise HTTPException(404, f"No study {slug!r} is loaded.")
+    enrolled = enrol(db, version, count)
+    for entry in enrolled:
+        db.add(
+            AuditEvent(
+                actor=actor_of(manager),
+                action="participant_enrolled",
+                study_version_id=version.id,
+                participant_id=entry.participant.id,
+                detail={"group": entry.participant.group_key, "order": entry.participant.condition_order},
+            )
+        )
+    rows = [slip(settings.base_url, entry) for entry in enrolled]
+    if form.get("format") == "csv":
+        return csv_download(f"{slug}-v{version.number}-participants.csv", rows)
+    context = {"researcher": manager, "study": version.study, "version": version, "slips": rows}
+    return render(request, "studies/slips.html", context)
+
+
+def parse_count(text: str) -> int:
+    """The number of participants asked for, or a 400 saying what is allowed."""
+    if not (text.isascii() and text.strip().isdigit()) or not 1 <= int(text) <= MAX_ENROLMENT:
+        raise HTTPException(400, f"Enrol a whole number of participants from 1 to {MAX_ENROLMENT}.")
+    return int(text)
+
+
+def slip(base_url: str, entry: Enrolment) -> dict[str, str]:
+    """What one participant's slip says (and one CSV row)."""
+    participant = entry.participant
+    return {
+        "pseudonym": participant.pseudonym,
+        "code": entry.code,
+        "link": personal_link(base_url, entry.token),
+        "group": participant.group_key,
+        "order": " then ".join(participant.condition_order),
+    }
+
+
+def csv_download(filename: str, rows: list[dict[str, str]]) -> Response:
+    """The rows as a CSV attachment (the codes and links are in no other place: keep it safe)."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=["pseudonym", "code", "link", "group", "order"])
+    writer.writeheader()
+    writer.writerows(rows)
+    headers = {"Content-Disposition": f'attachment; filename="{filename}"', "Cache-Control": "no-store"}
+    return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8", headers=headers)
