@@ -129,7 +129,9 @@ def test_an_enrolment_count_out_of_range_is_refused_and_enrols_nobody(
     assert count(db, Participant) == 0
 
 
-def test_an_assistant_may_not_load_studies_or_see_codes_and_changes_nothing(app: FastAPI, db: Session) -> None:
+def test_an_assistant_may_not_load_studies_or_see_codes_and_changes_nothing(
+    app: FastAPI, db: Session
+) -> None:
     researcher = signed_in(app, db, Role.RESEARCHER)
     researcher.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     before = count(db, AuditEvent)

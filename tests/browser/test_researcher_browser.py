@@ -1,0 +1,78 @@
+"""A researcher in headless Chromium: sign in, load a study file picked from disk, see its
+version, enrol participants as slips, and one of the slips' links opens the study."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+from app.models import Role
+from app.researchers.service import create_researcher
+from app.studies.schemas import STUDIES_DIR
+from tests.browser.conftest import Server
+from tests.fixtures.cluster import Cluster
+
+pytest.importorskip("playwright.sync_api")
+pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]
+
+
+def take_screenshot(page: object, name: str) -> None:
+    """The README's picture of this page, when SASSLAB_SCREENSHOTS names the folder for them."""
+    folder = os.environ.get("SASSLAB_SCREENSHOTS")
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        page.set_viewport_size({"width": 1000, "height": 700})  # type: ignore[attr-defined]
+        page.screenshot(path=str(Path(folder) / name))  # type: ignore[attr-defined]
+
+
+def test_a_researcher_loads_a_study_and_enrols_participants(
+    platform: tuple[Cluster, Server], browser: object, tmp_path: Path
+) -> None:
+    group, server = platform
+    with group.sessions() as db:
+        create_researcher(db, "ada", "a long password", Role.RESEARCHER)
+        db.commit()
+    page = browser.new_page()  # type: ignore[attr-defined]
+    page.set_default_timeout(30_000)
+    page.goto(f"{server.url}/researcher")
+    page.fill("#username", "ada")
+    page.fill("#password", "a long password")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher")
+
+    page.click("text=Load a study file")
+    page.wait_for_url("**/researcher/studies/load")
+    broken = tmp_path / "broken.toml"
+    broken.write_text((STUDIES_DIR / "demo.toml").read_text().replace('slug = "demo"', 'slug = "Bad Slug"'))
+    page.set_input_files("#study-file", str(broken))
+    page.wait_for_function("() => document.getElementById('study').value.includes('Bad Slug')")
+    page.click("main button[type=submit]")
+    page.wait_for_selector("#problems")
+    assert "broken.toml is not a valid study" in page.text_content("#problems")
+    assert "slug" in page.text_content("#problems")
+
+    page.set_input_files("#study-file", str(STUDIES_DIR / "demo.toml"))
+    page.wait_for_function("() => !document.getElementById('study').value.includes('Bad Slug')")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher/studies/demo?new=1")
+    assert "Loaded as version 1" in page.text_content("main")
+    assert page.locator("#versions tbody tr").count() == 1
+
+    page.fill("#count", "2")
+    page.click("button[value=sheet]")
+    page.wait_for_selector(".slip")
+    assert page.locator(".slip").count() == 2
+    link = page.locator(".slip-link").first.text_content()
+    code = page.locator(".slip-code").first.text_content()
+    assert re.fullmatch(r"[A-Z0-9]{4}-[A-Z0-9]{4}", code or ""), code
+    take_screenshot(page, "researcher-slips.png")
+
+    assert link is not None and link.startswith("http://testserver/join/")
+    participant = browser.new_page()  # type: ignore[attr-defined]
+    # The links follow the configured address (SASSLAB_BASE_URL); the test serves on another.
+    participant.goto(link.replace("http://testserver", server.url))
+    participant.wait_for_url("**/s/consent")
+    assert code in participant.text_content("main")
