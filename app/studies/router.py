@@ -7,19 +7,20 @@ import csv
 import io
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request
 from fastapi.responses import RedirectResponse, Response
 
 from app.core.security import verify_csrf
 from app.core.templating import render
 from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
-from app.models import AuditEvent, Researcher, Role
-from app.participation.service import Enrolment, enrol, personal_link
+from app.models import AuditEvent, Participant, Researcher, Role, StudyVersion
+from app.participation.service import Enrolment, enrol, personal_link, withdraw
 from app.studies import service
 from app.studies.schemas import StudyFileError
 
 router = APIRouter(prefix="/researcher/studies", dependencies=[Depends(verify_csrf)])
 
+PARTICIPANTS_PER_PAGE = 100
 MAX_ENROLMENT = 500
 """Participants one form enrols at most (a sheet of slips, printed at once)."""
 STUDY_MANAGERS = (Role.ADMINISTRATOR, Role.RESEARCHER)
@@ -61,19 +62,71 @@ def load(request: Request, manager: StudyManager, form: PostedForm, db: DbDep) -
 
 
 @router.get("/{slug}")
-def study_page(request: Request, slug: str, manager: StudyManager, db: DbDep) -> Response:
-    """A study's versions (frozen or not, participants in each) and the enrolment form."""
+def study_page(
+    request: Request,
+    slug: str,
+    manager: StudyManager,
+    db: DbDep,
+    page: Annotated[int, Query(ge=1, le=10**6)] = 1,
+) -> Response:
+    """A study's versions (frozen or not, participants in each), the enrolment form, and a
+    page of its participants, each with a withdrawal form."""
     versions = service.versions_of(db, slug)
     if not versions:
         raise HTTPException(404, f"No study {slug!r} is loaded.")
+    participants, total = service.participants_page(db, slug, page, PARTICIPANTS_PER_PAGE)
     context = {
         "researcher": manager,
         "study": versions[0][0].study,
         "versions": versions,
         "loaded": {key: request.query_params.get(key) for key in ("new", "unchanged")},
+        "withdrawn": request.query_params.get("withdrawn"),
         "max_enrolment": MAX_ENROLMENT,
+        "participants": participants,
+        "page": page,
+        "pages": max(1, -(-total // PARTICIPANTS_PER_PAGE)),
+        "total": total,
     }
     return render(request, "studies/study.html", context)
+
+
+@router.get("/{slug}/diff")
+def diff_page(
+    request: Request,
+    slug: str,
+    manager: StudyManager,
+    db: DbDep,
+    old: Annotated[int, Query(alias="from", ge=1, le=2**31 - 1)],
+    new: Annotated[int, Query(alias="to", ge=1, le=2**31 - 1)],
+) -> Response:
+    """What changed in the study file from one version to another."""
+    lines = service.version_diff(db, slug, old, new)
+    if lines is None:
+        raise HTTPException(404, f"The study {slug!r} has no version {old} or no version {new}.")
+    context = {"researcher": manager, "slug": slug, "old": old, "new": new, "lines": lines}
+    return render(request, "studies/diff.html", context)
+
+
+@router.post("/{slug}/participants/{number}/withdraw")
+def withdraw_participant(
+    slug: str,
+    number: Annotated[int, Path(ge=1, le=2**31 - 1)],
+    manager: StudyManager,
+    form: PostedForm,
+    db: DbDep,
+) -> Response:
+    """Withdraw a participant of this study, with the reason (their data stay, their order is
+    given to the next one enrolled)."""
+    reason = form.get("reason", "").strip()
+    if not reason:
+        raise HTTPException(400, "Give the reason for the withdrawal; it goes into the audit log.")
+    participant = db.get(Participant, number)
+    version = None if participant is None else db.get(StudyVersion, participant.study_version_id)
+    if participant is None or version is None or version.study.slug != slug:
+        raise HTTPException(404, f"The study {slug!r} has no participant P{number:04d}.")
+    if participant.withdrawn_at is None:
+        withdraw(db, participant, actor_of(manager), reason[:1000])
+    return RedirectResponse(f"/researcher/studies/{slug}?withdrawn={participant.pseudonym}", 303)
 
 
 @router.post("/{slug}/enrol")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import json
 from pathlib import Path
 
@@ -111,3 +112,40 @@ def versions_of(db: Session, slug: str) -> list[tuple[StudyVersion, int]]:
         .order_by(StudyVersion.number.desc())
     ).all()
     return [(version, int(count)) for version, count in rows]
+
+
+def version_diff(db: Session, slug: str, old: int, new: int) -> list[tuple[str, str]] | None:
+    """The unified diff of two versions' files as (kind, line) pairs, kind one of "file",
+    "hunk", "add", "remove" or "same"; None if either version is missing."""
+    texts = {}
+    for number in (old, new):
+        version = db.scalar(
+            select(StudyVersion).join(Study).where(Study.slug == slug, StudyVersion.number == number)
+        )
+        if version is None:
+            return None
+        texts[number] = version.source.splitlines()
+    lines = difflib.unified_diff(texts[old], texts[new], f"version {old}", f"version {new}", lineterm="")
+    return [(diff_kind(line), line) for line in lines]
+
+
+def diff_kind(line: str) -> str:
+    """What a unified diff's line is."""
+    if line.startswith(("+++", "---")):
+        return "file"
+    if line.startswith("@@"):
+        return "hunk"
+    return {"+": "add", "-": "remove"}.get(line[:1], "same")
+
+
+def participants_page(
+    db: Session, slug: str, page: int, per_page: int
+) -> tuple[list[tuple[Participant, int]], int]:
+    """One page of the study's participants (newest first) with their version's number, and
+    how many there are in all."""
+    query = select(Participant, StudyVersion.number).join(StudyVersion).join(Study).where(Study.slug == slug)
+    total = db.scalar(select(func.count()).select_from(query.subquery())) or 0
+    rows = db.execute(
+        query.order_by(Participant.id.desc()).offset((page - 1) * per_page).limit(per_page)
+    ).all()
+    return [(participant, int(number)) for participant, number in rows], int(total)

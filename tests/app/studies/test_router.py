@@ -141,6 +141,9 @@ def test_an_assistant_may_not_load_studies_or_see_codes_and_changes_nothing(
     changed = DEMO.replace('title = "', 'title = "Changed: ', 1)
     assert assistant.submit("/researcher/studies/load", {"study": changed}).status_code == 403
     assert assistant.submit("/researcher/studies/demo/enrol", {"count": "2"}).status_code == 403
+    assert assistant.open("/researcher/studies/demo/diff?from=1&to=1").status_code == 403
+    withdrawal = assistant.submit("/researcher/studies/demo/participants/1/withdraw", {"reason": "x"})
+    assert withdrawal.status_code == 403
     assert (count(db, StudyVersion), count(db, Participant), count(db, AuditEvent)) == (1, 0, before)
 
 
@@ -149,3 +152,52 @@ def test_the_study_pages_need_a_signed_in_researcher(app: FastAPI, db: Session) 
     assert stranger.open("/researcher/studies/load").url.path == "/researcher/login"
     assert stranger.client.post("/researcher/studies/load", data={"study": DEMO}).status_code == 403
     assert count(db, Study) == 0
+
+
+def test_two_versions_diff_as_the_lines_that_changed(app: FastAPI, db: Session) -> None:
+    bot = signed_in(app, db, Role.RESEARCHER)
+    bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
+    changed = DEMO.replace('title = "', 'title = "Changed: ', 1)
+    bot.submit("/researcher/studies/load", {"study": changed, "filename": "demo.toml"})
+    page = bot.open("/researcher/studies/demo/diff?from=1&to=2")
+    assert page.status_code == 200
+    removed = re.findall(r'<span class="diff-remove">(.*?)</span>', page.text)
+    added = re.findall(r'<span class="diff-add">(.*?)</span>', page.text)
+    assert len(removed) == len(added) == 1
+    assert added[0].startswith("+title = &#34;Changed: ") or added[0].startswith("+title = &quot;Changed: ")
+    assert bot.open("/researcher/studies/demo/diff?from=1&to=9").status_code == 404
+    assert bot.open("/researcher/studies/demo/diff?from=one&to=2").status_code == 422
+
+
+def test_a_withdrawal_needs_a_reason_names_the_researcher_and_stays_in_its_study(
+    app: FastAPI, db: Session
+) -> None:
+    bot = signed_in(app, db, Role.RESEARCHER)
+    bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
+    bot.submit("/researcher/studies/demo/enrol", {"count": "2", "format": "csv"})
+    first, second = db.scalars(select(Participant).order_by(Participant.id)).all()
+    bot.open("/researcher/studies/demo")
+    refused = bot.submit(f"/researcher/studies/demo/participants/{first.id}/withdraw", {"reason": "  "})
+    assert refused.status_code == 400
+    assert bot.submit("/researcher/studies/other/participants/1/withdraw", {"reason": "x"}).status_code == 404
+    bot.submit(f"/researcher/studies/demo/participants/{first.id}/withdraw", {"reason": "asked to stop"})
+    assert bot.path == "/researcher/studies/demo"
+    assert f"{first.pseudonym} is withdrawn" in bot.page.text  # type: ignore[union-attr]
+    db.expire_all()
+    assert first.withdrawn_at is not None and first.page == "withdrawn"
+    assert second.withdrawn_at is None
+    event = db.scalars(select(AuditEvent).where(AuditEvent.action == "withdraw")).one()
+    assert (event.participant_id, event.reason) == (first.id, "asked to stop")
+    assert event.actor.startswith("researcher:")
+
+
+def test_participants_come_a_hundred_to_a_page(app: FastAPI, db: Session) -> None:
+    bot = signed_in(app, db, Role.RESEARCHER)
+    bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
+    bot.submit("/researcher/studies/demo/enrol", {"count": "105", "format": "csv"})
+    first = bot.open("/researcher/studies/demo")
+    assert first.text.count('<tr id="P') == 100 and "Page 1 of 2" in first.text
+    second = bot.open("/researcher/studies/demo?page=2")
+    assert second.text.count('<tr id="P') == 5
+    oldest = db.scalars(select(Participant).order_by(Participant.id)).first()
+    assert oldest is not None and f'<tr id="{oldest.pseudonym}"' in second.text, "the oldest come last"
