@@ -1,5 +1,6 @@
 """A researcher in headless Chromium: sign in, load a study file picked from disk, see its
-version, enrol participants as slips, and one of the slips' links opens the study."""
+version, enrol participants as slips, withdraw one, compare two versions, and one of the
+slips' links opens the study."""
 
 from __future__ import annotations
 
@@ -65,10 +66,29 @@ def test_a_researcher_loads_a_study_and_enrols_participants(
     page.click("button[value=sheet]")
     page.wait_for_selector(".slip")
     assert page.locator(".slip").count() == 2
-    link = page.locator(".slip-link").first.text_content()
-    code = page.locator(".slip-code").first.text_content()
+    link = page.locator(".slip-link").nth(1).text_content()
+    code = page.locator(".slip-code").nth(1).text_content()
     assert re.fullmatch(r"[A-Z0-9]{4}-[A-Z0-9]{4}", code or ""), code
     take_screenshot(page, "researcher-slips.png")
+
+    pseudonym = page.locator(".slip .muted").first.text_content()
+
+    # Withdraw one of them with a reason, then load a changed file and compare the versions.
+    page.goto(f"{server.url}/researcher/studies/demo")
+    page.fill(f"#{pseudonym} input[name=reason]", "asked to stop")
+    page.click(f"#{pseudonym} button[type=submit]")
+    page.wait_for_selector("text=is withdrawn")
+    assert "withdrawn" in page.text_content(f"#{pseudonym}")
+    changed = tmp_path / "demo.toml"
+    changed.write_text((STUDIES_DIR / "demo.toml").read_text().replace('title = "', 'title = "New: ', 1))
+    page.goto(f"{server.url}/researcher/studies/load")
+    page.set_input_files("#study-file", str(changed))
+    page.wait_for_function("() => document.getElementById('study').value.includes('New: ')")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher/studies/demo?new=2")
+    page.click("text=Compare")
+    page.wait_for_selector("#diff")
+    assert "New: " in page.text_content(".diff-add")
 
     assert link is not None and link.startswith("http://testserver/join/")
     participant = browser.new_page()  # type: ignore[attr-defined]
