@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.core.config import Settings
 from app.core.gate import DatabaseGate
 from app.jobs import QueueUnavailable
-from app.models import Participant, Researcher, StudySession, StudyVersion
+from app.models import Participant, Researcher, Role, StudySession, StudyVersion
 from app.participation.service import session_of
 from app.runs.service import RUN_TASK, fail_unsent_runs
 from app.studies.schemas import Group, StudyFile
@@ -111,6 +111,27 @@ async def posted_form(request: Request) -> dict[str, str]:
 PostedForm = Annotated[dict[str, str], Depends(posted_form)]
 CurrentParticipant = Annotated[Participant, Depends(current_participant)]
 CurrentResearcher = Annotated[Researcher, Depends(current_researcher)]
+
+MANAGING_ROLES = (Role.ADMINISTRATOR, Role.RESEARCHER)
+NOT_FOR_ASSISTANTS = (
+    "This page is for researchers and administrators: studies, participants' codes and links, "
+    "their sessions and their code."
+)
+
+
+def managing_researcher(researcher: CurrentResearcher) -> Researcher:
+    """The signed-in researcher, if their role may manage studies and participants."""
+    if researcher.role not in MANAGING_ROLES:
+        raise HTTPException(403, NOT_FOR_ASSISTANTS)
+    return researcher
+
+
+ManagingResearcher = Annotated[Researcher, Depends(managing_researcher)]
+
+
+def actor_of(researcher: Researcher) -> str:
+    """How the audit log names a researcher."""
+    return f"researcher:{researcher.id}"
 
 
 def current_study(participant: CurrentParticipant, db: DbDep) -> StudyFile:

@@ -27,6 +27,7 @@ from app.core.security import secret_key
 from app.core.templating import render, templates
 from app.deps import NotSignedIn
 from app.editor.router import router as editor_router
+from app.monitor.router import router as monitor_router
 from app.participation.router import router as participation_router
 from app.participation.service import submit_due_sessions
 from app.researchers.router import router as researchers_router
@@ -79,7 +80,15 @@ def create_app(
         https_only=settings.secure_cookies,
     )
     mount_static(app)
-    for router in (participation_router, editor_router, runs_router, researchers_router, studies_router):
+    routers = (
+        participation_router,
+        editor_router,
+        runs_router,
+        researchers_router,
+        studies_router,
+        monitor_router,
+    )
+    for router in routers:
         app.include_router(router)
     add_error_handlers(app)
     return app

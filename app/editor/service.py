@@ -311,9 +311,11 @@ def submit(
     group: Group,
     automatic: bool,
     now: datetime | None = None,
+    by: tuple[str, str] = ("scheduler", "the deadline passed"),
 ) -> Submission | None:
     """Submit the session's last saved code (its template if none was saved); None if it was already
-    submitted. The participant stays on the editor page: the flow moves them on."""
+    submitted. The participant stays on the editor page: the flow moves them on. ``by`` is who
+    submitted an automatic submission and why (the audit log's actor and reason)."""
     now = now or utcnow()
     changed = updated(
         db,
@@ -347,14 +349,15 @@ def submit(
         .values(submitted_at=now)
     )
     if automatic:
+        actor, reason = by
         db.add(
             AuditEvent(
-                actor="scheduler",
+                actor=actor,
                 action="auto_submit",
                 participant_id=participant.id,
                 session_id=session.id,
                 study_version_id=participant.study_version_id,
-                reason="the deadline passed",
+                reason=reason,
             )
         )
     db.flush()

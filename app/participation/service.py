@@ -201,12 +201,14 @@ def submit_session(
     session: StudySession,
     automatic: bool,
     now: datetime | None = None,
+    by: tuple[str, str] = ("scheduler", "the deadline passed"),
 ) -> bool:
     """Submit the session's last saved code and move the participant on from the editor; False if it
-    was submitted already (by the participant's click, the scheduler or another request)."""
+    was submitted already (by the participant's click, the scheduler or another request). ``by``:
+    who submitted an automatic submission, and why."""
     now = now or utcnow()
     group = study.group(participant.group_key)
-    if editor.submit(db, session, participant, group, automatic, now) is None:
+    if editor.submit(db, session, participant, group, automatic, now, by) is None:
         return False
     if participant.page == Page.EDITOR:
         advance(db, participant, study, now)

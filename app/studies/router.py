@@ -12,8 +12,8 @@ from fastapi.responses import RedirectResponse, Response
 
 from app.core.security import verify_csrf
 from app.core.templating import render
-from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
-from app.models import AuditEvent, Participant, Researcher, Role, StudyVersion
+from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
+from app.models import AuditEvent, Participant, StudyVersion
 from app.participation.service import Enrolment, enrol, personal_link, withdraw
 from app.studies import service
 from app.studies.schemas import StudyFileError
@@ -23,33 +23,16 @@ router = APIRouter(prefix="/researcher/studies", dependencies=[Depends(verify_cs
 PARTICIPANTS_PER_PAGE = 100
 MAX_ENROLMENT = 500
 """Participants one form enrols at most (a sheet of slips, printed at once)."""
-STUDY_MANAGERS = (Role.ADMINISTRATOR, Role.RESEARCHER)
-NOT_FOR_ASSISTANTS = "Loading studies and enrolling participants is for researchers and administrators."
-
-
-def study_manager(researcher: CurrentResearcher) -> Researcher:
-    """The signed-in researcher, if their role may load studies and see codes and links."""
-    if researcher.role not in STUDY_MANAGERS:
-        raise HTTPException(403, NOT_FOR_ASSISTANTS)
-    return researcher
-
-
-StudyManager = Annotated[Researcher, Depends(study_manager)]
-
-
-def actor_of(researcher: Researcher) -> str:
-    """How the audit log names a researcher."""
-    return f"researcher:{researcher.id}"
 
 
 @router.get("/load")
-def load_form(request: Request, manager: StudyManager) -> Response:
+def load_form(request: Request, manager: ManagingResearcher) -> Response:
     """The form for a study file: pasted, or picked from disk (read into the form by the page)."""
     return render(request, "studies/load.html", {"researcher": manager, "text": "", "filename": ""})
 
 
 @router.post("/load")
-def load(request: Request, manager: StudyManager, form: PostedForm, db: DbDep) -> Response:
+def load(request: Request, manager: ManagingResearcher, form: PostedForm, db: DbDep) -> Response:
     """Check the study file as `sasslab study check` does; if valid, load it as a version."""
     text, filename = form.get("study", ""), form.get("filename", "").strip() or "study file"
     try:
@@ -65,7 +48,7 @@ def load(request: Request, manager: StudyManager, form: PostedForm, db: DbDep) -
 def study_page(
     request: Request,
     slug: str,
-    manager: StudyManager,
+    manager: ManagingResearcher,
     db: DbDep,
     page: Annotated[int, Query(ge=1, le=10**6)] = 1,
 ) -> Response:
@@ -94,7 +77,7 @@ def study_page(
 def diff_page(
     request: Request,
     slug: str,
-    manager: StudyManager,
+    manager: ManagingResearcher,
     db: DbDep,
     old: Annotated[int, Query(alias="from", ge=1, le=2**31 - 1)],
     new: Annotated[int, Query(alias="to", ge=1, le=2**31 - 1)],
@@ -111,7 +94,7 @@ def diff_page(
 def withdraw_participant(
     slug: str,
     number: Annotated[int, Path(ge=1, le=2**31 - 1)],
-    manager: StudyManager,
+    manager: ManagingResearcher,
     form: PostedForm,
     db: DbDep,
 ) -> Response:
@@ -131,7 +114,12 @@ def withdraw_participant(
 
 @router.post("/{slug}/enrol")
 def enrol_participants(
-    request: Request, slug: str, manager: StudyManager, form: PostedForm, db: DbDep, settings: SettingsDep
+    request: Request,
+    slug: str,
+    manager: ManagingResearcher,
+    form: PostedForm,
+    db: DbDep,
+    settings: SettingsDep,
 ) -> Response:
     """Enrol N participants in the newest version: their slips to print, or a CSV to save."""
     count = parse_count(form.get("count", ""))

@@ -1,0 +1,1 @@
+"""What researchers watch and steer: a participant's sessions, their clocks and their runs."""

@@ -1,0 +1,100 @@
+"""A participant's page for researchers: their sessions, clocks, runs and answers, and the
+session controls (pause, resume, extend, submit now), each audited with its reason."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, Path, Request
+from fastapi.responses import RedirectResponse, Response
+from sqlalchemy.orm import Session
+
+from app.core.errors import Conflict
+from app.core.security import verify_csrf
+from app.core.templating import render
+from app.deps import DbDep, ManagingResearcher, PostedForm, actor_of
+from app.models import Participant, Researcher
+from app.monitor import service
+
+router = APIRouter(prefix="/researcher/studies/{slug}/participants", dependencies=[Depends(verify_csrf)])
+
+RowId = Annotated[int, Path(ge=1, le=2**31 - 1)]
+
+
+def found_participant(db: Session, slug: str, number: int) -> Participant:
+    """The study's participant, or a 404 naming what was looked for."""
+    participant = service.participant_of(db, slug, number)
+    if participant is None:
+        raise HTTPException(404, f"The study {slug!r} has no participant P{number:04d}.")
+    return participant
+
+
+def participant_page(
+    request: Request,
+    db: Session,
+    researcher: Researcher,
+    slug: str,
+    participant: Participant,
+    problem: str | None = None,
+    status_code: int = 200,
+) -> Response:
+    """The participant's page, with what went wrong with the last control, if anything."""
+    context = {
+        "researcher": researcher,
+        "slug": slug,
+        "view": service.participant_view(db, participant),
+        "done": request.query_params.get("done"),
+        "problem": problem,
+    }
+    return render(request, "monitor/participant.html", context, status_code)
+
+
+@router.get("/{number}")
+def show_participant(
+    request: Request, slug: str, number: RowId, researcher: ManagingResearcher, db: DbDep
+) -> Response:
+    """Who the participant is, where they are, and each session's clock, runs and answers."""
+    return participant_page(request, db, researcher, slug, found_participant(db, slug, number))
+
+
+@router.post("/{number}/sessions/{session_number}/{action}")
+def control_session(
+    request: Request,
+    slug: str,
+    number: RowId,
+    session_number: Annotated[int, Path(ge=1, le=1000)],
+    action: str,
+    researcher: ManagingResearcher,
+    form: PostedForm,
+    db: DbDep,
+) -> Response:
+    """Pause, resume, extend (by ``minutes``) or submit the session now, with ``reason``."""
+    if action not in service.ACTIONS:
+        raise HTTPException(404, f"No session control {action!r}; one of {', '.join(service.ACTIONS)}.")
+    participant = found_participant(db, slug, number)
+    session = service.session_of(db, participant, session_number)
+    if session is None:
+        raise HTTPException(404, f"P{number:04d} has no session {session_number}.")
+    try:
+        minutes = parse_minutes(form.get("minutes", "")) if action == "extend" else 0.0
+        service.change_session(
+            db, participant, session, action, actor_of(researcher), form.get("reason", ""), minutes
+        )
+    except ValueError as error:
+        return participant_page(request, db, researcher, slug, participant, str(error), 400)
+    except Conflict as error:
+        return participant_page(request, db, researcher, slug, participant, error.message, 409)
+    url = f"/researcher/studies/{slug}/participants/{number}?done={action}-{session_number}"
+    return RedirectResponse(url, status_code=303)
+
+
+def parse_minutes(text: str) -> float:
+    """The minutes of an extension, or ValueError saying what is allowed."""
+    try:
+        minutes = float(text)
+    except ValueError:
+        raise ValueError("Extend by a number of minutes (up to 600).") from None
+    if not math.isfinite(minutes):
+        raise ValueError("Extend by a number of minutes (up to 600).")
+    return minutes

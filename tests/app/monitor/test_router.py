@@ -1,0 +1,161 @@
+"""A participant's page for researchers and its session controls: each change needs a reason,
+names the researcher in the audit log, and is refused (with the page saying why) when the
+session's state does not allow it; assistants are refused and change nothing."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+from pathlib import Path
+
+import pytest
+from fastapi import FastAPI
+from sqlalchemy import Engine, select
+from sqlalchemy.orm import Session
+
+from app.core.db import make_session_factory
+from app.editor.service import start_editing
+from app.models import AuditEvent, Participant, Researcher, Role, SessionStatus, StudySession
+from app.researchers.service import create_researcher
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+
+pytestmark = pytest.mark.db
+
+
+@pytest.fixture
+def app(engine: Engine, tmp_path: Path) -> FastAPI:
+    return make_app(web_settings(str(tmp_path)), make_session_factory(engine))
+
+
+@pytest.fixture
+def editing(db: Session) -> tuple[Participant, StudySession]:
+    """A demo participant whose first session is open in the editor."""
+    participant = enrol_committed(db, load_bundled(db, "demo"))[0].participant
+    session = db.scalars(select(StudySession).where(StudySession.participant_id == participant.id)).first()
+    assert session is not None
+    start_editing(session)
+    participant.page = "editor"
+    db.commit()
+    return participant, session
+
+
+def signed_in(app: FastAPI, db: Session, role: Role = Role.RESEARCHER) -> Bot:
+    create_researcher(db, role.value, "a long password", role)
+    db.commit()
+    bot = Bot(app)
+    bot.open("/researcher/login")
+    bot.submit("/researcher/login", {"username": role.value, "password": "a long password"})
+    return bot
+
+
+def control(bot: Bot, participant: Participant, action: str, **fields: str):  # type: ignore[no-untyped-def]
+    bot.open(f"/researcher/studies/demo/participants/{participant.id}")
+    return bot.submit(f"/researcher/studies/demo/participants/{participant.id}/sessions/1/{action}", fields)
+
+
+def researcher_id(db: Session, username: str) -> int:
+    return db.scalars(select(Researcher.id).where(Researcher.username == username)).one()
+
+
+def audit_rows(db: Session) -> list[tuple[str, str, str | None]]:
+    db.expire_all()
+    rows = db.execute(select(AuditEvent.action, AuditEvent.actor, AuditEvent.reason).order_by(AuditEvent.id))
+    return [tuple(row) for row in rows]  # type: ignore[misc]
+
+
+def test_pause_resume_and_extend_move_the_clock_with_their_reasons(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    bot = signed_in(app, db)
+    deadline = session.deadline_at
+    assert deadline is not None
+    page = control(bot, participant, "pause", reason="fire alarm")
+    assert page.status_code == 200 and "(paused)" in page.text
+    refused = control(bot, participant, "pause", reason="again")
+    assert refused.status_code == 409 and "Only a running clock can be paused." in refused.text
+    control(bot, participant, "resume", reason="back")
+    control(bot, participant, "extend", minutes="5", reason="slow queue")
+    db.expire_all()
+    assert session.paused_at is None and session.deadline_at is not None
+    assert session.deadline_at >= deadline + timedelta(minutes=5)
+    rows = audit_rows(db)
+    assert [(action, reason) for action, _, reason in rows] == [
+        ("pause", "fire alarm"),
+        ("resume", "back"),
+        ("extend", "slow queue"),
+    ]
+    assert {actor for _, actor, _ in rows} == {f"researcher:{researcher_id(db, 'researcher')}"}
+
+
+@pytest.mark.parametrize(
+    ("action", "fields", "message"),
+    [
+        ("pause", {"reason": "  "}, "Give a reason"),
+        ("extend", {"minutes": "lots", "reason": "x"}, "Extend by a number of minutes"),
+        ("extend", {"minutes": "601", "reason": "x"}, "at most 600 minutes"),
+        ("extend", {"minutes": "nan", "reason": "x"}, "Extend by a number of minutes"),
+        ("submit", {"reason": ""}, "Give a reason"),
+    ],
+)
+def test_a_control_without_a_reason_or_with_bad_minutes_is_refused_and_changes_nothing(
+    app: FastAPI,
+    db: Session,
+    editing: tuple[Participant, StudySession],
+    action: str,
+    fields: dict[str, str],
+    message: str,
+) -> None:
+    participant, session = editing
+    bot = signed_in(app, db)
+    deadline = session.deadline_at
+    answer = control(bot, participant, action, **fields)
+    assert answer.status_code == 400 and message in answer.text
+    db.expire_all()
+    assert (session.status, session.deadline_at, session.paused_at) == (SessionStatus.EDITING, deadline, None)
+    assert audit_rows(db) == []
+
+
+def test_submit_now_submits_the_last_saved_code_and_moves_the_participant_on(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    bot = signed_in(app, db)
+    page = control(bot, participant, "submit", reason="the participant had to leave")
+    assert page.status_code == 200 and "Done: submit-1" in page.text
+    db.expire_all()
+    assert session.status == SessionStatus.SUBMITTED and session.auto_submitted
+    assert session.submission is not None
+    assert participant.page != "editor"
+    ((action, actor, reason),) = audit_rows(db)
+    assert (action, reason) == ("auto_submit", "the participant had to leave")
+    assert actor.startswith("researcher:")
+    again = control(bot, participant, "submit", reason="twice")
+    assert again.status_code == 409 and "nothing to submit" in again.text
+
+
+def test_the_page_and_controls_stay_within_their_study_and_know_their_actions(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, _ = editing
+    bot = signed_in(app, db)
+    assert bot.open(f"/researcher/studies/demo/participants/{participant.id}").status_code == 200
+    assert bot.open(f"/researcher/studies/exp1-soccer/participants/{participant.id}").status_code == 404
+    assert bot.open("/researcher/studies/demo/participants/99999").status_code == 404
+    base = f"/researcher/studies/demo/participants/{participant.id}/sessions"
+    assert bot.submit(f"{base}/1/explode", {"reason": "x"}).status_code == 404
+    assert bot.submit(f"{base}/7/pause", {"reason": "x"}).status_code == 404
+    assert audit_rows(db) == []
+
+
+def test_an_assistant_sees_no_participant_page_and_changes_no_clock(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    assistant = signed_in(app, db, Role.ASSISTANT)
+    assert assistant.open(f"/researcher/studies/demo/participants/{participant.id}").status_code == 403
+    base = f"/researcher/studies/demo/participants/{participant.id}/sessions/1"
+    for action in ("pause", "extend", "submit"):
+        assert assistant.submit(f"{base}/{action}", {"reason": "x", "minutes": "5"}).status_code == 403
+    db.expire_all()
+    assert session.status == SessionStatus.EDITING and session.paused_at is None
+    assert audit_rows(db) == []
