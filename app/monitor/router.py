@@ -20,6 +20,20 @@ from app.monitor import service
 router = APIRouter(prefix="/researcher/studies/{slug}/participants", dependencies=[Depends(verify_csrf)])
 
 RowId = Annotated[int, Path(ge=1, le=2**31 - 1)]
+DONE = {
+    "pause": "Session {number}'s clock is paused.",
+    "resume": "Session {number}'s clock runs again.",
+    "extend": "Session {number} has more time.",
+    "submit": "Session {number} is submitted: the participant goes on to what follows it.",
+}
+
+
+def done_message(done: str) -> str | None:
+    """What the last control did, from the ``done=action-number`` the redirect carries."""
+    action, _, number = done.partition("-")
+    if action not in DONE or not (number.isascii() and number.isdigit()):
+        return None
+    return DONE[action].format(number=int(number))
 
 
 def found_participant(db: Session, slug: str, number: int) -> Participant:
@@ -44,7 +58,7 @@ def participant_page(
         "researcher": researcher,
         "slug": slug,
         "view": service.participant_view(db, participant),
-        "done": request.query_params.get("done"),
+        "done": done_message(request.query_params.get("done", "")),
         "problem": problem,
     }
     return render(request, "monitor/participant.html", context, status_code)

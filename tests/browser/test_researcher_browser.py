@@ -1,6 +1,6 @@
 """A researcher in headless Chromium: sign in, load a study file picked from disk, see its
 version, enrol participants as slips, withdraw one, compare two versions, and one of the
-slips' links opens the study."""
+slips' links opens the study; then pause, resume and submit a participant's open session."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from app.researchers.service import create_researcher
 from app.studies.schemas import STUDIES_DIR
 from tests.browser.conftest import Server
 from tests.fixtures.cluster import Cluster
+from tests.fixtures.web import enrol_committed, load_bundled
 
 pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]
@@ -96,3 +97,49 @@ def test_a_researcher_loads_a_study_and_enrols_participants(
     participant.goto(link.replace("http://testserver", server.url))
     participant.wait_for_url("**/s/consent")
     assert code in participant.text_content("main")
+
+
+def test_a_researcher_pauses_and_submits_a_participants_session(
+    platform: tuple[Cluster, Server], browser: object
+) -> None:
+    group, server = platform
+    with group.sessions() as db:
+        create_researcher(db, "ada", "a long password", Role.RESEARCHER)
+        enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
+        number = enrolled.participant.id
+    participant = browser.new_page()  # type: ignore[attr-defined]
+    participant.set_default_timeout(30_000)
+    participant.goto(f"{server.url}/join/{enrolled.token}")
+    participant.check("#agree")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/demographics")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/tutorial")
+    participant.click("#start-session")
+    participant.wait_for_url("**/s/editor")
+
+    page = browser.new_page()  # type: ignore[attr-defined]
+    page.set_default_timeout(30_000)
+    page.goto(f"{server.url}/researcher/login")
+    page.fill("#username", "ada")
+    page.fill("#password", "a long password")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher")
+    page.goto(f"{server.url}/researcher/studies/demo")
+    page.click(f"#P{number:04d} a")
+    page.wait_for_url(f"**/participants/{number}")
+    assert "editing" in page.text_content("#session-1 .session-status")
+    page.fill("#session-1 input[aria-label='Reason to pause']", "fire alarm")
+    page.click("text=Pause the clock")
+    page.wait_for_selector("#session-1 .paused")
+    take_screenshot(page, "researcher-participant.png")
+    page.fill("#session-1 input[aria-label='Reason to resume']", "back")
+    page.click("text=Resume the clock")
+    page.wait_for_selector("text=Pause the clock")
+    page.fill("#session-1 input[aria-label='Reason to submit now']", "had to leave")
+    page.click("text=Submit the last saved code now")
+    page.wait_for_selector("#done")
+    assert "submitted" in page.text_content("#session-1 .session-status")
+
+    participant.reload()
+    participant.wait_for_url("**/s/tlx")

@@ -121,7 +121,7 @@ def test_submit_now_submits_the_last_saved_code_and_moves_the_participant_on(
     participant, session = editing
     bot = signed_in(app, db)
     page = control(bot, participant, "submit", reason="the participant had to leave")
-    assert page.status_code == 200 and "Done: submit-1" in page.text
+    assert page.status_code == 200 and "Session 1 is submitted" in page.text
     db.expire_all()
     assert session.status == SessionStatus.SUBMITTED and session.auto_submitted
     assert session.submission is not None
