@@ -1,0 +1,127 @@
+"""Roles over every researcher route: each route an assistant may not use answers 403 and
+changes nothing, whatever it is sent; researchers and administrators reach them all."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi import FastAPI
+from fastapi.routing import APIRoute
+from sqlalchemy import Engine, func, select
+from sqlalchemy.orm import Session
+
+from app.core.db import make_session_factory
+from app.editor.service import start_editing
+from app.models import AuditEvent, Participant, Role, StudySession, StudyVersion
+from app.researchers.service import create_researcher
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+
+pytestmark = pytest.mark.db
+
+OPEN_TO_ASSISTANTS = {
+    ("GET", "/researcher/login"),
+    ("POST", "/researcher/login"),
+    ("POST", "/researcher/logout"),
+    ("GET", "/researcher"),
+}
+FORM = {"reason": "a reason", "minutes": "5", "count": "2", "format": "sheet", "study": "slug = 'x'"}
+
+
+@pytest.fixture
+def app(engine: Engine, tmp_path: Path) -> FastAPI:
+    return make_app(web_settings(str(tmp_path)), make_session_factory(engine))
+
+
+def api_routes(routes: list[Any]) -> list[APIRoute]:
+    """Every APIRoute, those of included routers too (their paths carry their router's prefix;
+    the app includes them without one of its own)."""
+    found: list[APIRoute] = []
+    for route in routes:
+        if isinstance(route, APIRoute):
+            found.append(route)
+        elif hasattr(route, "original_router"):
+            found += api_routes(route.original_router.routes)
+    return found
+
+
+def researcher_routes(app: FastAPI) -> list[tuple[str, str]]:
+    """(method, path template) of every route under /researcher."""
+    return sorted(
+        (method, route.path)
+        for route in api_routes(app.routes)
+        if route.path.startswith("/researcher")
+        for method in route.methods
+        if method != "HEAD"
+    )
+
+
+def filled(path: str, participant: Participant) -> str:
+    """The path with real values for its parameters: the demo study, its participant, session 1."""
+    values = {"slug": "demo", "number": str(participant.id), "session_number": "1", "action": "pause"}
+    return re.sub(r"\{(\w+)\}", lambda m: values[m.group(1)], path)
+
+
+def state(db: Session) -> tuple[int, ...]:
+    """Counts of what a researcher's action could add, and the session's clock."""
+    db.expire_all()
+    session = db.scalars(select(StudySession).order_by(StudySession.id)).first()
+    assert session is not None
+    counts = tuple(
+        int(db.scalar(select(func.count()).select_from(model)) or 0)
+        for model in (AuditEvent, Participant, StudyVersion)
+    )
+    return (*counts, int(session.paused_at is not None))
+
+
+def signed_in(app: FastAPI, db: Session, role: Role) -> Bot:
+    create_researcher(db, role.value, "a long password", role)
+    db.commit()
+    bot = Bot(app)
+    bot.open("/researcher/login")
+    bot.submit("/researcher/login", {"username": role.value, "password": "a long password"})
+    assert bot.path == "/researcher"
+    return bot
+
+
+@pytest.fixture
+def participant(db: Session) -> Participant:
+    enrolled = enrol_committed(db, load_bundled(db, "demo"))[0].participant
+    session = db.scalars(select(StudySession).where(StudySession.participant_id == enrolled.id)).first()
+    assert session is not None
+    start_editing(session)
+    db.commit()
+    return enrolled
+
+
+def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_should_be(
+    app: FastAPI, db: Session, participant: Participant
+) -> None:
+    routes = researcher_routes(app)
+    assert set(routes) >= OPEN_TO_ASSISTANTS
+    guarded = [route for route in routes if route not in OPEN_TO_ASSISTANTS]
+    assert len(guarded) >= 7, guarded
+    assistant = signed_in(app, db, Role.ASSISTANT)
+    before = state(db)
+    for method, path in guarded:
+        url = filled(path, participant)
+        if method == "GET":
+            answer = assistant.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
+        else:
+            form = {"csrf_token": assistant.csrf, **FORM}
+            answer = assistant.client.post(url, data=form, follow_redirects=False)
+        assert answer.status_code == 403, (method, path, answer.status_code)
+        assert state(db) == before, (method, path)
+
+
+def test_researchers_and_administrators_reach_every_page(
+    app: FastAPI, db: Session, participant: Participant
+) -> None:
+    for role in (Role.RESEARCHER, Role.ADMINISTRATOR):
+        bot = signed_in(app, db, role)
+        for method, path in researcher_routes(app):
+            if method == "GET":
+                answer = bot.client.get(filled(path, participant), params={"from": "1", "to": "1"})
+                assert answer.status_code == 200, (role, path, answer.status_code)
