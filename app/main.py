@@ -18,6 +18,7 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 from starlette.middleware.sessions import SessionMiddleware
 
+from app.audit.router import router as audit_router
 from app.core.config import Settings, get_settings
 from app.core.db import PROJECT_ROOT, make_engine, make_session_factory
 from app.core.errors import Conflict, TooMany
@@ -87,6 +88,7 @@ def create_app(
         researchers_router,
         studies_router,
         monitor_router,
+        audit_router,
     )
     for router in routers:
         app.include_router(router)

@@ -1,0 +1,1 @@
+"""The audit log: who changed what and why, filtered, exported, its chain checked."""
