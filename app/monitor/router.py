@@ -1,23 +1,28 @@
-"""A participant's page for researchers: their sessions, clocks, runs and answers, and the
-session controls (pause, resume, extend, submit now), each audited with its reason."""
+"""The live monitor of a study's participants, and a participant's page for researchers: their
+sessions, clocks, runs and answers, and the session controls (pause, resume, extend, submit
+now), each audited with its reason."""
 
 from __future__ import annotations
 
 import math
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, Path, Request
+from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request
 from fastapi.responses import RedirectResponse, Response
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.core.config import Settings
+from app.core.db import utcnow
 from app.core.errors import Conflict
 from app.core.security import verify_csrf
 from app.core.templating import render
-from app.deps import DbDep, ManagingResearcher, PostedForm, actor_of
-from app.models import Participant, Researcher
+from app.core.timestamps import iso_utc
+from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
+from app.models import Participant, Researcher, Study
 from app.monitor import service
 
-router = APIRouter(prefix="/researcher/studies/{slug}/participants", dependencies=[Depends(verify_csrf)])
+router = APIRouter(prefix="/researcher/studies/{slug}", dependencies=[Depends(verify_csrf)])
 
 RowId = Annotated[int, Path(ge=1, le=2**31 - 1)]
 DONE = {
@@ -64,7 +69,7 @@ def participant_page(
     return render(request, "monitor/participant.html", context, status_code)
 
 
-@router.get("/{number}")
+@router.get("/participants/{number}")
 def show_participant(
     request: Request, slug: str, number: RowId, researcher: ManagingResearcher, db: DbDep
 ) -> Response:
@@ -72,7 +77,7 @@ def show_participant(
     return participant_page(request, db, researcher, slug, found_participant(db, slug, number))
 
 
-@router.post("/{number}/sessions/{session_number}/{action}")
+@router.post("/participants/{number}/sessions/{session_number}/{action}")
 def control_session(
     request: Request,
     slug: str,
@@ -112,3 +117,61 @@ def parse_minutes(text: str) -> float:
     if not math.isfinite(minutes):
         raise ValueError("Extend by a number of minutes (up to 600).")
     return minutes
+
+
+MONITOR_ROWS = 100
+"""Participants on one page of the monitor."""
+StatusFilter = Annotated[str, Query(max_length=32)]
+PageNumber = Annotated[int, Query(ge=1, le=10**6)]
+
+
+def monitor_data(db: Session, slug: str, status: str, page: int, settings: Settings) -> dict[str, object]:
+    """What the monitor shows: a page of participants, how many there are, the worker side."""
+    if status and status not in service.STATUSES:
+        raise HTTPException(400, f"No status {status!r}; one of {', '.join(service.STATUSES)}.")
+    if db.scalar(select(Study.id).where(Study.slug == slug)) is None:
+        raise HTTPException(404, f"No study {slug!r} is loaded.")
+    rows, total = service.monitor_page(db, slug, status, page, MONITOR_ROWS)
+    return {
+        "rows": [row.as_dict() for row in rows],
+        "total": total,
+        "page": page,
+        "pages": max(1, -(-total // MONITOR_ROWS)),
+        "queue": service.queue_status(db, settings.worker_silent_after_seconds),
+        "at": iso_utc(utcnow()),
+    }
+
+
+@router.get("/monitor")
+def monitor(
+    request: Request,
+    slug: str,
+    researcher: ManagingResearcher,
+    db: DbDep,
+    settings: SettingsDep,
+    status: StatusFilter = "",
+    page: PageNumber = 1,
+) -> Response:
+    """The live monitor: its first page drawn by the server, then refreshed by the page's script."""
+    data = monitor_data(db, slug, status, page, settings)
+    context = {
+        "researcher": researcher,
+        "slug": slug,
+        "status": status,
+        "statuses": service.STATUSES,
+        "data": data,
+    }
+    return render(request, "monitor/monitor.html", context)
+
+
+@router.get("/monitor.json")
+def monitor_json(
+    slug: str,
+    researcher: ManagingResearcher,
+    db: DbDep,
+    settings: SettingsDep,
+    status: StatusFilter = "",
+    page: PageNumber = 1,
+) -> dict[str, object]:
+    """The monitor's rows and the worker side, for the page's refresh every 2 s."""
+    return monitor_data(db, slug, status, page, settings)

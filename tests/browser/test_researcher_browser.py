@@ -1,11 +1,13 @@
 """A researcher in headless Chromium: sign in, load a study file picked from disk, see its
 version, enrol participants as slips, withdraw one, compare two versions, and one of the
-slips' links opens the study; then pause, resume and submit a participant's open session."""
+slips' links opens the study; pause, resume and submit a participant's open session; and the
+live monitor shows a run started in a participant's browser (how soon is recorded)."""
 
 from __future__ import annotations
 
 import os
 import re
+import time
 from pathlib import Path
 
 import pytest
@@ -143,3 +145,46 @@ def test_a_researcher_pauses_and_submits_a_participants_session(
 
     participant.reload()
     participant.wait_for_url("**/s/tlx")
+
+
+def test_the_monitor_shows_a_run_started_in_a_participants_browser(
+    platform: tuple[Cluster, Server], browser: object, record_property: object
+) -> None:
+    group, server = platform
+    with group.sessions() as db:
+        create_researcher(db, "ada", "a long password", Role.RESEARCHER)
+        enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
+        pseudonym = enrolled.participant.pseudonym
+    page = browser.new_page()  # type: ignore[attr-defined]
+    page.set_default_timeout(30_000)
+    page.goto(f"{server.url}/researcher/login")
+    page.fill("#username", "ada")
+    page.fill("#password", "a long password")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher")
+    page.goto(f"{server.url}/researcher/studies/demo/monitor")
+    page.wait_for_selector(f"#{pseudonym}")
+    assert page.text_content(f"#{pseudonym} .status") == "not started (session 1)"
+
+    participant = browser.new_page()  # type: ignore[attr-defined]
+    participant.set_default_timeout(30_000)
+    participant.goto(f"{server.url}/join/{enrolled.token}")
+    participant.check("#agree")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/demographics")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/tutorial")
+    participant.click("#start-session")
+    participant.wait_for_url("**/s/editor")
+    participant.wait_for_selector(".CodeMirror")
+    page.wait_for_function(
+        f"() => document.querySelector('#{pseudonym} .status').textContent.startsWith('editing')"
+    )
+    clicked = time.monotonic()
+    participant.click("#run-button")
+    page.wait_for_function(f"() => document.querySelector('#{pseudonym} .runs').textContent === '1'")
+    seen_after = time.monotonic() - clicked
+    record_property("monitor_run_seen_seconds", round(seen_after, 2))
+    print(f"the monitor showed the run {seen_after:.2f} s after the click")
+    assert page.text_content(f"#{pseudonym} .latest-run").startswith("#")
+    take_screenshot(page, "researcher-monitor.png")
