@@ -77,6 +77,36 @@ def show_participant(
     return participant_page(request, db, researcher, slug, found_participant(db, slug, number))
 
 
+@router.get("/participants/{number}/sessions/{session_number}/history")
+def session_history(
+    request: Request,
+    slug: str,
+    number: RowId,
+    session_number: Annotated[int, Path(ge=1, le=1000)],
+    researcher: ManagingResearcher,
+    db: DbDep,
+    old: Annotated[int | None, Query(alias="from", ge=1, le=2**31 - 1)] = None,
+    new: Annotated[int | None, Query(alias="to", ge=1, le=2**31 - 1)] = None,
+) -> Response:
+    """The session's editing history: every saved version, two compared, step by step."""
+    participant = found_participant(db, slug, number)
+    session = service.session_of(db, participant, session_number)
+    if session is None:
+        raise HTTPException(404, f"P{number:04d} has no session {session_number}.")
+    try:
+        found = service.history(db, session, old, new)
+    except ValueError as error:
+        raise HTTPException(404, str(error)) from None
+    context = {
+        "researcher": researcher,
+        "slug": slug,
+        "participant": participant,
+        "session": session,
+        "history": found,
+    }
+    return render(request, "monitor/history.html", context)
+
+
 @router.post("/participants/{number}/sessions/{session_number}/{action}")
 def control_session(
     request: Request,

@@ -9,6 +9,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
+from app.core.diffs import unified_lines
 from app.core.errors import Conflict
 from app.core.timestamps import iso_utc
 from app.editor import service as editor
@@ -25,6 +26,7 @@ from app.models import (
     Study,
     StudySession,
     StudyVersion,
+    Submission,
     TlxResponse,
     WorkerHeartbeat,
 )
@@ -312,3 +314,34 @@ def queue_status(db: Session, silent_after: float, now: datetime | None = None) 
         "stuck": int(stuck or 0),
         "failed_last_hour": int(failed or 0),
     }
+
+
+# --- a session's editing history --------------------------------------------------------------
+
+
+@dataclass
+class History:
+    """A session's saved versions of the code, two of them compared, and its submission."""
+
+    snapshots: list[CodeSnapshot]
+    old: CodeSnapshot | None
+    new: CodeSnapshot | None
+    lines: list[tuple[str, str]]
+    submission: Submission | None
+
+
+def history(db: Session, session: StudySession, old_id: int | None, new_id: int | None) -> History:
+    """The session's snapshots in order, and the diff from ``old_id`` to ``new_id`` (by default
+    from the first to the last). ValueError if either is not one of this session's."""
+    saved = select(CodeSnapshot).where(CodeSnapshot.session_id == session.id)
+    snapshots = list(db.scalars(saved.order_by(CodeSnapshot.id)))
+    submission = db.scalar(select(Submission).where(Submission.session_id == session.id))
+    if not snapshots:
+        return History([], None, None, [], submission)
+    by_id = {snapshot.id: snapshot for snapshot in snapshots}
+    old = by_id.get(old_id) if old_id is not None else snapshots[0]
+    new = by_id.get(new_id) if new_id is not None else snapshots[-1]
+    if old is None or new is None:
+        raise ValueError("That version of the code is not one of this session's.")
+    lines = unified_lines(old.source, new.source, f"#{old.seq} {old.reason}", f"#{new.seq} {new.reason}")
+    return History(snapshots, old, new, lines, submission)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import json
 from pathlib import Path
 
@@ -10,6 +9,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
+from app.core.diffs import unified_lines
 from app.core.hashing import text_sha256
 from app.models import AuditEvent, Participant, Study, StudyVersion
 from app.studies.schemas import StudyFile, parse_study
@@ -115,8 +115,7 @@ def versions_of(db: Session, slug: str) -> list[tuple[StudyVersion, int]]:
 
 
 def version_diff(db: Session, slug: str, old: int, new: int) -> list[tuple[str, str]] | None:
-    """The unified diff of two versions' files as (kind, line) pairs, kind one of "file",
-    "hunk", "add", "remove" or "same"; None if either version is missing."""
+    """The diff of two versions' files (see diffs.unified_lines); None if either is missing."""
     texts = {}
     for number in (old, new):
         version = db.scalar(
@@ -124,18 +123,8 @@ def version_diff(db: Session, slug: str, old: int, new: int) -> list[tuple[str, 
         )
         if version is None:
             return None
-        texts[number] = version.source.splitlines()
-    lines = difflib.unified_diff(texts[old], texts[new], f"version {old}", f"version {new}", lineterm="")
-    return [(diff_kind(line), line) for line in lines]
-
-
-def diff_kind(line: str) -> str:
-    """What a unified diff's line is."""
-    if line.startswith(("+++", "---")):
-        return "file"
-    if line.startswith("@@"):
-        return "hunk"
-    return {"+": "add", "-": "remove"}.get(line[:1], "same")
+        texts[number] = version.source
+    return unified_lines(texts[old], texts[new], f"version {old}", f"version {new}")
 
 
 def participants_page(

@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory
 from app.editor.service import start_editing
-from app.models import AuditEvent, Participant, Researcher, Role, SessionStatus, StudySession
+from app.models import AuditEvent, CodeSnapshot, Participant, Researcher, Role, SessionStatus, StudySession
 from app.researchers.service import create_researcher
 from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
@@ -159,3 +159,37 @@ def test_an_assistant_sees_no_participant_page_and_changes_no_clock(
     db.expire_all()
     assert session.status == SessionStatus.EDITING and session.paused_at is None
     assert audit_rows(db) == []
+
+
+def save(db: Session, session: StudySession, seq: int, source: str, reason: str = "autosave") -> int:
+    digest = f"{seq:064d}"
+    snapshot = CodeSnapshot(session_id=session.id, seq=seq, reason=reason, source=source, sha256=digest)
+    db.add(snapshot)
+    db.commit()
+    return snapshot.id
+
+
+def test_the_editing_history_compares_any_two_versions_and_steps_through_them(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    first = save(db, session, 1, "def shaping(s, a, n):\n    return 0.0\n")
+    second = save(db, session, 2, "def shaping(s, a, n):\n    return 0.5\n")
+    third = save(db, session, 3, "def shaping(s, a, n):\n    # closer\n    return 0.5\n", "run")
+    bot = signed_in(app, db)
+    base = f"/researcher/studies/demo/participants/{participant.id}/sessions/1/history"
+    whole = bot.open(base)
+    assert whole.status_code == 200 and "3 saved versions" in whole.text
+    assert "showing #1 (autosave) → #3 (run)" in whole.text
+    assert "+    # closer" in whole.text and "-    return 0.0" in whole.text
+    step = bot.open(f"{base}?from={first}&to={second}")
+    assert "-    return 0.0" in step.text and "+    return 0.5" in step.text and "# closer" not in step.text
+    assert f"?from={second}&amp;to={third}" in step.text, "the next change is one step on"
+    other = enrol_committed(db, load_bundled(db, "demo"))[0].participant
+    stranger = db.scalars(select(StudySession).where(StudySession.participant_id == other.id)).first()
+    assert stranger is not None
+    foreign = save(db, stranger, 1, "x = 1\n")
+    assert bot.open(f"{base}?from={first}&to={foreign}").status_code == 404
+    control(bot, participant, "submit", reason="time")
+    submitted = bot.open(base)
+    assert '<pre class="code" id="submission">' in submitted.text and "# closer" in submitted.text
