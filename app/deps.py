@@ -129,6 +129,16 @@ def managing_researcher(researcher: CurrentResearcher) -> Researcher:
 ManagingResearcher = Annotated[Researcher, Depends(managing_researcher)]
 
 
+def administrator(researcher: CurrentResearcher) -> Researcher:
+    """The signed-in researcher, if they are an administrator (accounts are theirs alone)."""
+    if researcher.role != Role.ADMINISTRATOR:
+        raise HTTPException(403, "Accounts are managed by administrators.")
+    return researcher
+
+
+Administrator = Annotated[Researcher, Depends(administrator)]
+
+
 def actor_of(researcher: Researcher) -> str:
     """How the audit log names a researcher."""
     return f"researcher:{researcher.id}"

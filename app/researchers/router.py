@@ -1,14 +1,17 @@
-"""Researchers' sign-in and the overview of studies and participants."""
+"""Researchers' sign-in, the overview of studies and participants, and accounts (administrators')."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Depends, Request
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, Path, Request
 from fastapi.responses import RedirectResponse, Response
+from sqlalchemy.orm import Session
 
 from app.core.security import limiter, verify_csrf
 from app.core.templating import render
-from app.deps import CurrentResearcher, DbDep, PostedForm, SettingsDep
-from app.models import Researcher
+from app.deps import Administrator, CurrentResearcher, DbDep, PostedForm, SettingsDep, actor_of
+from app.models import Researcher, Role
 from app.researchers import service
 
 router = APIRouter(prefix="/researcher", dependencies=[Depends(verify_csrf)])
@@ -72,3 +75,60 @@ def home(request: Request, researcher: CurrentResearcher, db: DbDep, settings: S
             "workers": service.worker_status(db, settings.worker_silent_after_seconds),
         },
     )
+
+
+def accounts_page(
+    request: Request,
+    db: Session,
+    admin: Researcher,
+    problem: str | None = None,
+    form: dict[str, str] | None = None,
+    status_code: int = 200,
+) -> Response:
+    """The accounts, the form for a new one, and what went wrong with the last change."""
+    context = {
+        "researcher": admin,
+        "accounts": service.accounts(db),
+        "roles": [role.value for role in Role],
+        "problem": problem,
+        "form": form or {},
+        "done": request.query_params.get("done"),
+    }
+    return render(request, "researchers/accounts.html", context, status_code)
+
+
+@router.get("/accounts")
+def list_accounts(request: Request, admin: Administrator, db: DbDep) -> Response:
+    """Every researcher account with its role, and the form for a new one."""
+    return accounts_page(request, db, admin)
+
+
+@router.post("/accounts")
+def add_account(request: Request, admin: Administrator, form: PostedForm, db: DbDep) -> Response:
+    """A new account with its role and first password (audited)."""
+    username, role = form.get("username", ""), form.get("role", "")
+    try:
+        service.add_account(db, username, role, form.get("password", ""), actor_of(admin))
+    except ValueError as error:
+        kept = {"username": username, "role": role}
+        return accounts_page(request, db, admin, str(error), kept, status_code=400)
+    return RedirectResponse(f"/researcher/accounts?done={username.strip()}", status_code=303)
+
+
+@router.post("/accounts/{account_id}/role")
+def set_role(
+    request: Request,
+    account_id: Annotated[int, Path(ge=1, le=2**31 - 1)],
+    admin: Administrator,
+    form: PostedForm,
+    db: DbDep,
+) -> Response:
+    """Give an account another role (audited, before and after; its sessions end)."""
+    account = db.get(Researcher, account_id)
+    if account is None:
+        raise HTTPException(404, "No such account.")
+    try:
+        service.change_role(db, account, form.get("role", ""), actor_of(admin))
+    except ValueError as error:
+        return accounts_page(request, db, admin, str(error), status_code=400)
+    return RedirectResponse(f"/researcher/accounts?done={account.username}", status_code=303)

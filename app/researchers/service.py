@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from sqlalchemy import func, select
@@ -10,8 +11,10 @@ from sqlalchemy.orm import Session
 from app.core.db import utcnow
 from app.core.security import DUMMY_PASSWORD_HASH, hash_password, verify_password
 from app.core.timestamps import iso_utc
-from app.models import Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
+from app.models import AuditEvent, Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
 from app.runs.service import last_worker_seen, workers_alive
+
+USERNAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
 
 
 def create_researcher(db: Session, username: str, password: str, role: Role = Role.RESEARCHER) -> Researcher:
@@ -89,3 +92,45 @@ def worker_status(db: Session, silent_after: float) -> dict[str, Any]:
         "last_seen": iso_utc(seen) if seen else None,
         "unavailable_runs": failed,
     }
+
+
+def accounts(db: Session) -> list[Researcher]:
+    """Every researcher account, by name."""
+    return list(db.scalars(select(Researcher).order_by(Researcher.username)))
+
+
+def add_account(db: Session, username: str, role: str, password: str, actor: str) -> Researcher:
+    """A new account, audited; ValueError saying what is wrong with the name, role or password."""
+    username = username.strip()
+    if not USERNAME.fullmatch(username):
+        raise ValueError("A username is 1 to 64 letters, digits, dots, dashes or underscores.")
+    researcher = create_researcher(db, username, password, parse_role(role))
+    db.add(AuditEvent(actor=actor, action="account_created", detail={"username": username, "role": role}))
+    return researcher
+
+
+def change_role(db: Session, researcher: Researcher, role: str, actor: str) -> None:
+    """Give the account another role, audited (before and after); signing it out everywhere."""
+    new = parse_role(role)
+    before = researcher.role
+    if before == new:
+        return
+    if before == Role.ADMINISTRATOR and administrators(db) == 1:
+        raise ValueError("This is the last administrator: make another one first.")
+    researcher.role = new.value
+    researcher.session_epoch += 1  # its open sessions end: the new role applies at once
+    detail = {"username": researcher.username, "before": before, "after": new.value}
+    db.add(AuditEvent(actor=actor, action="role_changed", detail=detail))
+
+
+def administrators(db: Session) -> int:
+    """How many administrator accounts there are."""
+    return int(db.scalar(select(func.count(Researcher.id)).where(Researcher.role == Role.ADMINISTRATOR)) or 0)
+
+
+def parse_role(role: str) -> Role:
+    """The role named, or ValueError listing the roles."""
+    try:
+        return Role(role)
+    except ValueError:
+        raise ValueError(f"No role {role!r}; one of {', '.join(r.value for r in Role)}.") from None

@@ -60,7 +60,13 @@ def researcher_routes(app: FastAPI) -> list[tuple[str, str]]:
 
 def filled(path: str, participant: Participant) -> str:
     """The path with real values for its parameters: the demo study, its participant, session 1."""
-    values = {"slug": "demo", "number": str(participant.id), "session_number": "1", "action": "pause"}
+    values = {
+        "slug": "demo",
+        "number": str(participant.id),
+        "session_number": "1",
+        "action": "pause",
+        "account_id": "1",
+    }
     return re.sub(r"\{(\w+)\}", lambda m: values[m.group(1)], path)
 
 
@@ -116,7 +122,7 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
         assert state(db) == before, (method, path)
 
 
-def test_researchers_and_administrators_reach_every_page(
+def test_researchers_reach_every_page_but_the_accounts_which_are_the_administrators(
     app: FastAPI, db: Session, participant: Participant
 ) -> None:
     for role in (Role.RESEARCHER, Role.ADMINISTRATOR):
@@ -124,4 +130,5 @@ def test_researchers_and_administrators_reach_every_page(
         for method, path in researcher_routes(app):
             if method == "GET":
                 answer = bot.client.get(filled(path, participant), params={"from": "1", "to": "1"})
-                assert answer.status_code == 200, (role, path, answer.status_code)
+                refused = role == Role.RESEARCHER and path.startswith("/researcher/accounts")
+                assert answer.status_code == (403 if refused else 200), (role, path, answer.status_code)
