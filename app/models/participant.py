@@ -57,6 +57,9 @@ class Participant(Base):
     """The session the participant is in or waiting for."""
     enrolled_at: Mapped[datetime] = mapped_column(default=utcnow)
     withdrawn_at: Mapped[datetime | None]
+    excluded_at: Mapped[datetime | None]
+    """When a researcher excluded the participant from the analysis (they may go on as before)."""
+    excluded_reason: Mapped[str | None] = mapped_column(String(1000))
     last_seen_at: Mapped[datetime | None]
     session_epoch: Mapped[int] = mapped_column(default=0, server_default="0")
     """Signed-in cookies carry it; signing out (on a shared lab machine) increments it."""

@@ -21,6 +21,7 @@ from app.core.timestamps import iso_utc
 from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
 from app.models import Participant, Researcher, Study
 from app.monitor import service
+from app.participation.service import exclude
 
 router = APIRouter(prefix="/researcher/studies/{slug}", dependencies=[Depends(verify_csrf)])
 
@@ -30,6 +31,7 @@ DONE = {
     "resume": "Session {number}'s clock runs again.",
     "extend": "Session {number} has more time.",
     "submit": "Session {number} is submitted: the participant goes on to what follows it.",
+    "exclude": "The participant is excluded from the analysis; their study goes on as before.",
 }
 
 
@@ -105,6 +107,19 @@ def session_history(
         "history": found,
     }
     return render(request, "monitor/history.html", context)
+
+
+@router.post("/participants/{number}/exclude")
+def exclude_participant(
+    request: Request, slug: str, number: RowId, researcher: ManagingResearcher, form: PostedForm, db: DbDep
+) -> Response:
+    """Exclude the participant from the analysis, with the reason (audited); the study goes on."""
+    participant = found_participant(db, slug, number)
+    try:
+        exclude(db, participant, actor_of(researcher), form.get("reason", ""))
+    except ValueError as error:
+        return participant_page(request, db, researcher, slug, participant, str(error), 400)
+    return RedirectResponse(f"/researcher/studies/{slug}/participants/{number}?done=exclude-0", 303)
 
 
 @router.post("/participants/{number}/sessions/{session_number}/{action}")

@@ -140,6 +140,7 @@ STATUSES = (
     "waiting",
     "completed",
     "withdrawn",
+    "excluded",
 )
 """What the monitor says of a participant (with the session's number where one applies)."""
 SPARK_POINTS = 40
@@ -184,6 +185,8 @@ def status_of(participant: Participant, session: StudySession | None) -> str:
     page = participant.page
     if participant.withdrawn_at is not None or page == Page.WITHDRAWN:
         return "withdrawn"
+    if participant.excluded_at is not None:
+        return "excluded"
     if page in (Page.DONE, Page.DEBRIEF):
         return "completed"
     if page == Page.CONSENT:

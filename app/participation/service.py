@@ -308,6 +308,25 @@ def _move(participant: Participant, page: Page) -> Page:
     return page
 
 
+def exclude(db: Session, participant: Participant, actor: str, reason: str) -> None:
+    """Exclude the participant from the analysis, with the reason (audited); their study goes on."""
+    if not reason.strip():
+        raise ValueError("Give the reason for the exclusion; it goes into the audit log.")
+    if participant.excluded_at is not None:
+        return
+    participant.excluded_at = utcnow()
+    participant.excluded_reason = reason.strip()[:1000]
+    db.add(
+        AuditEvent(
+            actor=actor,
+            action="exclude",
+            participant_id=participant.id,
+            study_version_id=participant.study_version_id,
+            reason=participant.excluded_reason,
+        )
+    )
+
+
 def withdraw(db: Session, participant: Participant, actor: str, reason: str | None = None) -> None:
     """Withdraw the participant; their place in the balancing is given to the next enrolled."""
     participant.withdrawn_at = utcnow()

@@ -193,3 +193,22 @@ def test_the_editing_history_compares_any_two_versions_and_steps_through_them(
     control(bot, participant, "submit", reason="time")
     submitted = bot.open(base)
     assert '<pre class="code" id="submission">' in submitted.text and "# closer" in submitted.text
+
+
+def test_an_exclusion_needs_a_reason_is_audited_and_the_study_goes_on(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    bot = signed_in(app, db)
+    page = f"/researcher/studies/demo/participants/{participant.id}"
+    bot.open(page)
+    assert bot.submit(f"{page}/exclude", {"reason": " "}).status_code == 400
+    bot.submit(f"{page}/exclude", {"reason": "did not follow the instructions"})
+    assert "excluded from the analysis" in bot.page.text  # type: ignore[union-attr]
+    db.expire_all()
+    assert participant.excluded_at is not None and participant.page == "editor"
+    assert session.status == SessionStatus.EDITING
+    assert audit_rows(db)[-1][0::2] == ("exclude", "did not follow the instructions")
+    found = bot.client.get("/researcher/studies/demo/monitor.json", params={"status": "excluded"})
+    rows = found.json()["rows"]
+    assert [row["pseudonym"] for row in rows] == [participant.pseudonym]
