@@ -19,6 +19,7 @@ from app.core.security import verify_csrf
 from app.core.templating import render
 from app.core.timestamps import iso_utc
 from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
+from app.editor.service import run_curve
 from app.models import Participant, Researcher, Study
 from app.monitor import service
 from app.participation.service import exclude
@@ -107,6 +108,31 @@ def session_history(
         "history": found,
     }
     return render(request, "monitor/history.html", context)
+
+
+@router.get("/participants/{number}/runs/{run_id}")
+def show_run(
+    request: Request,
+    slug: str,
+    number: RowId,
+    run_id: RowId,
+    researcher: ManagingResearcher,
+    db: DbDep,
+) -> Response:
+    """One test run: its code (the error's line marked), its curve, its scores and how it ended."""
+    participant = found_participant(db, slug, number)
+    run = service.run_of(db, participant, run_id)
+    if run is None:
+        raise HTTPException(404, f"P{number:04d} has no run #{run_id}.")
+    context = {
+        "researcher": researcher,
+        "slug": slug,
+        "participant": participant,
+        "run": run,
+        "lines": (run.source or "").splitlines(),
+        "curve": run_curve(db, run.id),
+    }
+    return render(request, "monitor/run.html", context)
 
 
 @router.post("/participants/{number}/exclude")

@@ -319,6 +319,15 @@ def queue_status(db: Session, silent_after: float, now: datetime | None = None) 
     }
 
 
+def run_of(db: Session, participant: Participant, run_id: int) -> Run | None:
+    """One of the participant's test runs."""
+    return db.scalar(
+        select(Run)
+        .join(StudySession, StudySession.id == Run.session_id)
+        .where(Run.id == run_id, StudySession.participant_id == participant.id)
+    )
+
+
 # --- a session's editing history --------------------------------------------------------------
 
 

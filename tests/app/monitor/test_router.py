@@ -4,6 +4,8 @@ session's state does not allow it; assistants are refused and change nothing."""
 
 from __future__ import annotations
 
+import json
+import re
 from datetime import timedelta
 from pathlib import Path
 
@@ -14,8 +16,18 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory
 from app.editor.service import start_editing
-from app.models import AuditEvent, CodeSnapshot, Participant, Researcher, Role, SessionStatus, StudySession
+from app.models import (
+    AuditEvent,
+    CodeSnapshot,
+    Participant,
+    Researcher,
+    Role,
+    RunStatus,
+    SessionStatus,
+    StudySession,
+)
 from app.researchers.service import create_researcher
+from tests.fixtures.runs import make_batch, make_run
 from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
 pytestmark = pytest.mark.db
@@ -212,3 +224,35 @@ def test_an_exclusion_needs_a_reason_is_audited_and_the_study_goes_on(
     found = bot.client.get("/researcher/studies/demo/monitor.json", params={"status": "excluded"})
     rows = found.json()["rows"]
     assert [row["pseudonym"] for row in rows] == [participant.pseudonym]
+
+
+def test_a_runs_page_shows_its_code_with_the_error_line_marked_and_its_curve(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    source = "def shaping(s, a, n):\n    return 1 / 0\n"
+    run = make_run(
+        session_id=session.id,
+        status=RunStatus.FAILED.value,
+        source=source,
+        error_kind="runtime",
+        error_message="division by zero",
+        error_line=2,
+        error_detail="ZeroDivisionError in the child",
+    )
+    run.batches = [make_batch(index=i) for i in range(3)]
+    db.add(run)
+    db.commit()
+    bot = signed_in(app, db)
+    listing = bot.open(f"/researcher/studies/demo/participants/{participant.id}")
+    link = f"/researcher/studies/demo/participants/{participant.id}/runs/{run.id}"
+    assert f'href="{link}"' in listing.text
+    page = bot.open(link)
+    assert page.status_code == 200
+    assert "runtime at line 2: division by zero" in page.text
+    assert "ZeroDivisionError in the child" in page.text, "researchers see the platform's detail"
+    assert '<span class="code-line error-line" data-line="2">    return 1 / 0</span>' in page.text
+    curve = re.search(r'<script id="run-curve" type="application/json">(.*?)</script>', page.text)
+    assert curve is not None and json.loads(curve.group(1))["games"] == [100, 200, 300]
+    other = enrol_committed(db, load_bundled(db, "demo"))[0].participant
+    assert bot.open(f"/researcher/studies/demo/participants/{other.id}/runs/{run.id}").status_code == 404

@@ -17,6 +17,7 @@ from app.core.db import make_session_factory
 from app.editor.service import start_editing
 from app.models import AuditEvent, Participant, Role, StudySession, StudyVersion
 from app.researchers.service import create_researcher
+from tests.fixtures.runs import make_run
 from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
 pytestmark = pytest.mark.db
@@ -58,15 +59,8 @@ def researcher_routes(app: FastAPI) -> list[tuple[str, str]]:
     )
 
 
-def filled(path: str, participant: Participant) -> str:
-    """The path with real values for its parameters: the demo study, its participant, session 1."""
-    values = {
-        "slug": "demo",
-        "number": str(participant.id),
-        "session_number": "1",
-        "action": "pause",
-        "account_id": "1",
-    }
+def filled(path: str, values: dict[str, str]) -> str:
+    """The path with real values for its parameters."""
     return re.sub(r"\{(\w+)\}", lambda m: values[m.group(1)], path)
 
 
@@ -93,17 +87,28 @@ def signed_in(app: FastAPI, db: Session, role: Role) -> Bot:
 
 
 @pytest.fixture
-def participant(db: Session) -> Participant:
+def values(db: Session) -> dict[str, str]:
+    """A path parameter's real value: the demo study, its participant editing session 1, a run
+    of that session, the first account."""
     enrolled = enrol_committed(db, load_bundled(db, "demo"))[0].participant
     session = db.scalars(select(StudySession).where(StudySession.participant_id == enrolled.id)).first()
     assert session is not None
     start_editing(session)
+    run = make_run(session_id=session.id)
+    db.add(run)
     db.commit()
-    return enrolled
+    return {
+        "slug": "demo",
+        "number": str(enrolled.id),
+        "session_number": "1",
+        "action": "pause",
+        "account_id": "1",
+        "run_id": str(run.id),
+    }
 
 
 def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_should_be(
-    app: FastAPI, db: Session, participant: Participant
+    app: FastAPI, db: Session, values: dict[str, str]
 ) -> None:
     routes = researcher_routes(app)
     assert set(routes) >= OPEN_TO_ASSISTANTS
@@ -112,7 +117,7 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
     assistant = signed_in(app, db, Role.ASSISTANT)
     before = state(db)
     for method, path in guarded:
-        url = filled(path, participant)
+        url = filled(path, values)
         if method == "GET":
             answer = assistant.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
         else:
@@ -123,12 +128,12 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
 
 
 def test_researchers_reach_every_page_but_the_accounts_which_are_the_administrators(
-    app: FastAPI, db: Session, participant: Participant
+    app: FastAPI, db: Session, values: dict[str, str]
 ) -> None:
     for role in (Role.RESEARCHER, Role.ADMINISTRATOR):
         bot = signed_in(app, db, role)
         for method, path in researcher_routes(app):
             if method == "GET":
-                answer = bot.client.get(filled(path, participant), params={"from": "1", "to": "1"})
+                answer = bot.client.get(filled(path, values), params={"from": "1", "to": "1"})
                 refused = role == Role.RESEARCHER and path.startswith("/researcher/accounts")
                 assert answer.status_code == (403 if refused else 200), (role, path, answer.status_code)
