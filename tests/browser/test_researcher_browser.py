@@ -188,3 +188,13 @@ def test_the_monitor_shows_a_run_started_in_a_participants_browser(
     print(f"the monitor showed the run {seen_after:.2f} s after the click")
     assert page.text_content(f"#{pseudonym} .latest-run").startswith("#")
     take_screenshot(page, "researcher-monitor.png")
+
+    # The run's own page: its code and its curve, drawn once the run has ended.
+    page.wait_for_function(
+        f"() => /succeeded|failed/.test(document.querySelector('#{pseudonym} .latest-run').textContent)",
+        timeout=120_000,
+    )
+    page.click(f"#{pseudonym} a")
+    page.click(".runs a")
+    page.wait_for_selector("#run-plot .main-svg")
+    assert page.locator("#run-code .code-line").count() > 3
