@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import Response
 
 from app.audit import service
+from app.core.listings import csv_download, page_count
 from app.core.security import verify_csrf
 from app.core.templating import render
 from app.deps import DbDep, ManagingResearcher
@@ -40,7 +39,7 @@ def log_page(
         "rows": rows,
         "total": total,
         "page": page,
-        "pages": max(1, -(-total // ROWS_PER_PAGE)),
+        "pages": page_count(total, ROWS_PER_PAGE),
         "chain": service.check_chain(db),
         "query": request.url.query,
     }
@@ -52,9 +51,5 @@ def log_csv(
     researcher: ManagingResearcher, db: DbDep, action: Filter = "", actor: Filter = "", study: Filter = ""
 ) -> Response:
     """The filtered log as a CSV, oldest first, with each row's digest."""
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=service.CSV_FIELDS)
-    writer.writeheader()
-    writer.writerows(service.csv_rows(db, service.Filters(action, actor, study)))
-    headers = {"Content-Disposition": 'attachment; filename="audit-log.csv"', "Cache-Control": "no-store"}
-    return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8", headers=headers)
+    rows = service.csv_rows(db, service.Filters(action, actor, study))
+    return csv_download("audit-log.csv", service.CSV_FIELDS, rows)

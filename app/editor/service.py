@@ -350,16 +350,7 @@ def submit(
     )
     if automatic:
         actor, reason = by
-        db.add(
-            AuditEvent(
-                actor=actor,
-                action="auto_submit",
-                participant_id=participant.id,
-                session_id=session.id,
-                study_version_id=participant.study_version_id,
-                reason=reason,
-            )
-        )
+        audit(db, session, actor, "auto_submit", reason)
     db.flush()
     return submission
 

@@ -12,9 +12,9 @@ from fastapi.responses import RedirectResponse, Response
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.core.config import Settings
 from app.core.db import utcnow
 from app.core.errors import Conflict
+from app.core.listings import page_count
 from app.core.security import verify_csrf
 from app.core.templating import render
 from app.core.timestamps import iso_utc
@@ -22,7 +22,7 @@ from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_o
 from app.editor.service import run_curve
 from app.models import Participant, Researcher, Study
 from app.monitor import service
-from app.participation.service import exclude
+from app.participation.service import exclude, participant_in_study, session_of
 
 router = APIRouter(prefix="/researcher/studies/{slug}", dependencies=[Depends(verify_csrf)])
 
@@ -46,7 +46,7 @@ def done_message(done: str) -> str | None:
 
 def found_participant(db: Session, slug: str, number: int) -> Participant:
     """The study's participant, or a 404 naming what was looked for."""
-    participant = service.participant_of(db, slug, number)
+    participant = participant_in_study(db, slug, number)
     if participant is None:
         raise HTTPException(404, f"The study {slug!r} has no participant P{number:04d}.")
     return participant
@@ -93,7 +93,7 @@ def session_history(
 ) -> Response:
     """The session's editing history: every saved version, two compared, step by step."""
     participant = found_participant(db, slug, number)
-    session = service.session_of(db, participant, session_number)
+    session = session_of(db, participant, session_number)
     if session is None:
         raise HTTPException(404, f"P{number:04d} has no session {session_number}.")
     try:
@@ -163,7 +163,7 @@ def control_session(
     if action not in service.ACTIONS:
         raise HTTPException(404, f"No session control {action!r}; one of {', '.join(service.ACTIONS)}.")
     participant = found_participant(db, slug, number)
-    session = service.session_of(db, participant, session_number)
+    session = session_of(db, participant, session_number)
     if session is None:
         raise HTTPException(404, f"P{number:04d} has no session {session_number}.")
     try:
@@ -192,12 +192,18 @@ def parse_minutes(text: str) -> float:
 
 MONITOR_ROWS = 100
 """Participants on one page of the monitor."""
-StatusFilter = Annotated[str, Query(max_length=32)]
-PageNumber = Annotated[int, Query(ge=1, le=10**6)]
 
 
-def monitor_data(db: Session, slug: str, status: str, page: int, settings: Settings) -> dict[str, object]:
-    """What the monitor shows: a page of participants, how many there are, the worker side."""
+def monitor_data(
+    slug: str,
+    researcher: ManagingResearcher,
+    db: DbDep,
+    settings: SettingsDep,
+    status: Annotated[str, Query(max_length=32)] = "",
+    page: Annotated[int, Query(ge=1, le=10**6)] = 1,
+) -> dict[str, object]:
+    """What the monitor shows: a page of participants (filtered by status), how many there are,
+    the worker side; the page and its refresh both take it."""
     if status and status not in service.STATUSES:
         raise HTTPException(400, f"No status {status!r}; one of {', '.join(service.STATUSES)}.")
     if db.scalar(select(Study.id).where(Study.slug == slug)) is None:
@@ -207,28 +213,23 @@ def monitor_data(db: Session, slug: str, status: str, page: int, settings: Setti
         "rows": [row.as_dict() for row in rows],
         "total": total,
         "page": page,
-        "pages": max(1, -(-total // MONITOR_ROWS)),
+        "pages": page_count(total, MONITOR_ROWS),
+        "status": status,
         "queue": service.queue_status(db, settings.worker_silent_after_seconds),
         "at": iso_utc(utcnow()),
     }
 
 
+MonitorData = Annotated[dict[str, object], Depends(monitor_data)]
+
+
 @router.get("/monitor")
-def monitor(
-    request: Request,
-    slug: str,
-    researcher: ManagingResearcher,
-    db: DbDep,
-    settings: SettingsDep,
-    status: StatusFilter = "",
-    page: PageNumber = 1,
-) -> Response:
+def monitor(request: Request, slug: str, researcher: ManagingResearcher, data: MonitorData) -> Response:
     """The live monitor: its first page drawn by the server, then refreshed by the page's script."""
-    data = monitor_data(db, slug, status, page, settings)
     context = {
         "researcher": researcher,
         "slug": slug,
-        "status": status,
+        "status": data["status"],
         "statuses": service.STATUSES,
         "data": data,
     }
@@ -236,13 +237,6 @@ def monitor(
 
 
 @router.get("/monitor.json")
-def monitor_json(
-    slug: str,
-    researcher: ManagingResearcher,
-    db: DbDep,
-    settings: SettingsDep,
-    status: StatusFilter = "",
-    page: PageNumber = 1,
-) -> dict[str, object]:
+def monitor_json(data: MonitorData) -> dict[str, object]:
     """The monitor's rows and the worker side, for the page's refresh every 2 s."""
-    return monitor_data(db, slug, status, page, settings)
+    return data

@@ -62,19 +62,6 @@ class ParticipantView:
     sessions: list[SessionView]
 
 
-def participant_of(db: Session, slug: str, number: int) -> Participant | None:
-    """Participant ``number`` (their row id, as in P0007) if they belong to the study ``slug``."""
-    return db.scalar(
-        select(Participant).join(StudyVersion).join(Study).where(Participant.id == number, Study.slug == slug)
-    )
-
-
-def session_of(db: Session, participant: Participant, number: int) -> StudySession | None:
-    """The participant's session ``number``."""
-    mine = select(StudySession).where(StudySession.participant_id == participant.id)
-    return db.scalar(mine.where(StudySession.number == number))
-
-
 def participant_view(db: Session, participant: Participant, now: datetime | None = None) -> ParticipantView:
     """Everything of the participant's sessions a researcher looks at."""
     now = now or utcnow()
@@ -87,13 +74,18 @@ def participant_view(db: Session, participant: Participant, now: datetime | None
     )
 
 
+def time_left(session: StudySession, now: datetime) -> float | None:
+    """Seconds left on the clock of a session open in the editor; None for any other."""
+    return editor.remaining_seconds(session, now) if session.status == SessionStatus.EDITING else None
+
+
 def session_view(db: Session, session: StudySession, now: datetime) -> SessionView:
     """One session's clock, runs, editing history's length and questionnaire answers."""
     snapshots = db.scalar(select(func.count()).where(CodeSnapshot.session_id == session.id)) or 0
     answers = select(LikertAnswer).where(LikertAnswer.session_id == session.id)
     return SessionView(
         session,
-        editor.remaining_seconds(session, now) if session.status == SessionStatus.EDITING else None,
+        time_left(session, now),
         editor.session_runs(db, session.id),
         int(snapshots),
         db.scalar(select(TlxResponse).where(TlxResponse.session_id == session.id)),
@@ -218,13 +210,12 @@ def monitor_page(
     for participant in shown:
         session = current.get(participant.id)
         run = latest.get(participant.id)
-        editing = session is not None and session.status == SessionStatus.EDITING
         rows.append(
             MonitorRow(
                 participant,
                 status_of(participant, session),
                 session,
-                editor.remaining_seconds(session, now) if editing and session else None,
+                time_left(session, now) if session else None,
                 counts.get(participant.id, 0),
                 run,
                 curves.get(run.id, []) if run else [],

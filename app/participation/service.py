@@ -14,7 +14,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -22,7 +22,16 @@ from sqlalchemy.orm import Session
 from app.core.db import utcnow
 from app.core.security import code_digest, code_of_token, new_token, token_sha256
 from app.editor import service as editor
-from app.models import AuditEvent, Page, PageEvent, Participant, SessionStatus, StudySession, StudyVersion
+from app.models import (
+    AuditEvent,
+    Page,
+    PageEvent,
+    Participant,
+    SessionStatus,
+    Study,
+    StudySession,
+    StudyVersion,
+)
 from app.participation import flow
 from app.studies.schemas import Group, StudyFile
 from app.studies.service import freeze, study_of
@@ -155,6 +164,13 @@ def session_of(db: Session, participant: Participant, number: int | None = None)
         select(StudySession).where(
             StudySession.participant_id == participant.id, StudySession.number == number
         )
+    )
+
+
+def participant_in_study(db: Session, slug: str, number: int) -> Participant | None:
+    """Participant ``number`` (their row id, as in P0007) if they belong to the study ``slug``."""
+    return db.scalar(
+        select(Participant).join(StudyVersion).join(Study).where(Participant.id == number, Study.slug == slug)
     )
 
 
@@ -316,27 +332,32 @@ def exclude(db: Session, participant: Participant, actor: str, reason: str) -> N
         return
     participant.excluded_at = utcnow()
     participant.excluded_reason = reason.strip()[:1000]
-    db.add(
-        AuditEvent(
-            actor=actor,
-            action="exclude",
-            participant_id=participant.id,
-            study_version_id=participant.study_version_id,
-            reason=participant.excluded_reason,
-        )
-    )
+    audit_participant(db, participant, actor, "exclude", participant.excluded_reason)
 
 
 def withdraw(db: Session, participant: Participant, actor: str, reason: str | None = None) -> None:
     """Withdraw the participant; their place in the balancing is given to the next enrolled."""
     participant.withdrawn_at = utcnow()
     _move(participant, Page.WITHDRAWN)
+    audit_participant(db, participant, actor, "withdraw", reason)
+
+
+def audit_participant(
+    db: Session,
+    participant: Participant,
+    actor: str,
+    action: str,
+    reason: str | None = None,
+    detail: dict[str, Any] | None = None,
+) -> None:
+    """One audit event about a participant (editor.service.audit is the one about a session)."""
     db.add(
         AuditEvent(
             actor=actor,
-            action="withdraw",
+            action=action,
             participant_id=participant.id,
             study_version_id=participant.study_version_id,
             reason=reason,
+            detail=detail,
         )
     )

@@ -3,18 +3,23 @@ participants (their codes and links shown once, as a printable sheet or a CSV)."
 
 from __future__ import annotations
 
-import csv
-import io
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request
 from fastapi.responses import RedirectResponse, Response
 
+from app.core.listings import csv_download, page_count
 from app.core.security import verify_csrf
 from app.core.templating import render
 from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
-from app.models import AuditEvent, Participant, StudyVersion
-from app.participation.service import Enrolment, enrol, personal_link, withdraw
+from app.participation.service import (
+    Enrolment,
+    audit_participant,
+    enrol,
+    participant_in_study,
+    personal_link,
+    withdraw,
+)
 from app.studies import service
 from app.studies.schemas import StudyFileError
 
@@ -23,6 +28,7 @@ router = APIRouter(prefix="/researcher/studies", dependencies=[Depends(verify_cs
 PARTICIPANTS_PER_PAGE = 100
 MAX_ENROLMENT = 500
 """Participants one form enrols at most (a sheet of slips, printed at once)."""
+SLIP_FIELDS = ("pseudonym", "code", "link", "group", "order")
 
 
 @router.get("/load")
@@ -67,7 +73,7 @@ def study_page(
         "max_enrolment": MAX_ENROLMENT,
         "participants": participants,
         "page": page,
-        "pages": max(1, -(-total // PARTICIPANTS_PER_PAGE)),
+        "pages": page_count(total, PARTICIPANTS_PER_PAGE),
         "total": total,
     }
     return render(request, "studies/study.html", context)
@@ -103,9 +109,8 @@ def withdraw_participant(
     reason = form.get("reason", "").strip()
     if not reason:
         raise HTTPException(400, "Give the reason for the withdrawal; it goes into the audit log.")
-    participant = db.get(Participant, number)
-    version = None if participant is None else db.get(StudyVersion, participant.study_version_id)
-    if participant is None or version is None or version.study.slug != slug:
+    participant = participant_in_study(db, slug, number)
+    if participant is None:
         raise HTTPException(404, f"The study {slug!r} has no participant P{number:04d}.")
     if participant.withdrawn_at is None:
         withdraw(db, participant, actor_of(manager), reason[:1000])
@@ -128,18 +133,12 @@ def enrol_participants(
         raise HTTPException(404, f"No study {slug!r} is loaded.")
     enrolled = enrol(db, version, count)
     for entry in enrolled:
-        db.add(
-            AuditEvent(
-                actor=actor_of(manager),
-                action="participant_enrolled",
-                study_version_id=version.id,
-                participant_id=entry.participant.id,
-                detail={"group": entry.participant.group_key, "order": entry.participant.condition_order},
-            )
-        )
+        joined = entry.participant
+        detail = {"group": joined.group_key, "order": joined.condition_order}
+        audit_participant(db, joined, actor_of(manager), "participant_enrolled", detail=detail)
     rows = [slip(settings.base_url, entry) for entry in enrolled]
     if form.get("format") == "csv":
-        return csv_download(f"{slug}-v{version.number}-participants.csv", rows)
+        return csv_download(f"{slug}-v{version.number}-participants.csv", SLIP_FIELDS, rows)
     context = {"researcher": manager, "study": version.study, "version": version, "slips": rows}
     return render(request, "studies/slips.html", context)
 
@@ -161,13 +160,3 @@ def slip(base_url: str, entry: Enrolment) -> dict[str, str]:
         "group": participant.group_key,
         "order": " then ".join(participant.condition_order),
     }
-
-
-def csv_download(filename: str, rows: list[dict[str, str]]) -> Response:
-    """The rows as a CSV attachment (the codes and links are in no other place: keep it safe)."""
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=["pseudonym", "code", "link", "group", "order"])
-    writer.writeheader()
-    writer.writerows(rows)
-    headers = {"Content-Disposition": f'attachment; filename="{filename}"', "Cache-Control": "no-store"}
-    return Response(buffer.getvalue(), media_type="text/csv; charset=utf-8", headers=headers)

@@ -26,7 +26,12 @@ def load_study(db: Session, text: str, source: str = "study file") -> StudyVersi
 
     Raises StudyFileError, listing every problem, when the file is not a valid study.
     """
-    study_file = parse_study(text, source)
+    version, _ = stored_version(db, parse_study(text, source), text)
+    return version
+
+
+def stored_version(db: Session, study_file: StudyFile, text: str) -> tuple[StudyVersion, bool]:
+    """The version of a parsed study file, and whether it was made now (False: unchanged)."""
     study = db.scalar(select(Study).where(Study.slug == study_file.slug))
     if study is None:
         study = Study(slug=study_file.slug, title=study_file.title)
@@ -37,7 +42,7 @@ def load_study(db: Session, text: str, source: str = "study file") -> StudyVersi
         select(StudyVersion).where(StudyVersion.study_id == study.id, StudyVersion.sha256 == digest)
     )
     if existing is not None:
-        return existing
+        return existing, False
     number = (
         db.scalar(select(func.max(StudyVersion.number)).where(StudyVersion.study_id == study.id)) or 0
     ) + 1
@@ -47,7 +52,7 @@ def load_study(db: Session, text: str, source: str = "study file") -> StudyVersi
     )
     db.add(version)
     db.flush()
-    return version
+    return version, True
 
 
 def load_study_path(db: Session, path: str | Path) -> StudyVersion:
@@ -83,9 +88,7 @@ def load_from_browser(db: Session, text: str, filename: str, actor: str) -> tupl
 
     Raises StudyFileError, listing every problem, when the text is not a valid study.
     """
-    before = latest_version(db, parse_study(text, filename).slug)
-    version = load_study(db, text, filename)
-    is_new = before is None or version.number > before.number
+    version, is_new = stored_version(db, parse_study(text, filename), text)
     db.add(
         AuditEvent(
             actor=actor,

@@ -17,7 +17,6 @@ from tests.browser.conftest import Server
 from tests.fixtures.cluster import Cluster
 from tests.fixtures.web import enrol_committed, load_bundled
 
-pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"
 SCALES = ("mental", "physical", "temporal", "performance", "effort", "frustration")

@@ -9,6 +9,7 @@ import os
 import re
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -19,7 +20,6 @@ from tests.browser.conftest import Server
 from tests.fixtures.cluster import Cluster
 from tests.fixtures.web import enrol_committed, load_bundled
 
-pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox, pytest.mark.browser]
 
 
@@ -32,6 +32,33 @@ def take_screenshot(page: object, name: str) -> None:
         page.screenshot(path=str(Path(folder) / name))  # type: ignore[attr-defined]
 
 
+def researcher_page(browser: Any, server: Server) -> Any:
+    """A page signed in as the researcher "ada", on the overview."""
+    page = browser.new_page()
+    page.set_default_timeout(30_000)
+    page.goto(f"{server.url}/researcher/login")
+    page.fill("#username", "ada")
+    page.fill("#password", "a long password")
+    page.click("main button[type=submit]")
+    page.wait_for_url("**/researcher")
+    return page
+
+
+def participant_in_the_editor(browser: Any, server: Server, token: str) -> Any:
+    """A page of the participant with this link, through consent and the tutorial to the editor."""
+    participant = browser.new_page()
+    participant.set_default_timeout(30_000)
+    participant.goto(f"{server.url}/join/{token}")
+    participant.check("#agree")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/demographics")
+    participant.click("main button[type=submit]")
+    participant.wait_for_url("**/s/tutorial")
+    participant.click("#start-session")
+    participant.wait_for_url("**/s/editor")
+    return participant
+
+
 def test_a_researcher_loads_a_study_and_enrols_participants(
     platform: tuple[Cluster, Server], browser: object, tmp_path: Path
 ) -> None:
@@ -39,13 +66,7 @@ def test_a_researcher_loads_a_study_and_enrols_participants(
     with group.sessions() as db:
         create_researcher(db, "ada", "a long password", Role.RESEARCHER)
         db.commit()
-    page = browser.new_page()  # type: ignore[attr-defined]
-    page.set_default_timeout(30_000)
-    page.goto(f"{server.url}/researcher")
-    page.fill("#username", "ada")
-    page.fill("#password", "a long password")
-    page.click("main button[type=submit]")
-    page.wait_for_url("**/researcher")
+    page = researcher_page(browser, server)
 
     page.click("text=Load a study file")
     page.wait_for_url("**/researcher/studies/load")
@@ -109,24 +130,9 @@ def test_a_researcher_pauses_and_submits_a_participants_session(
         create_researcher(db, "ada", "a long password", Role.RESEARCHER)
         enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
         number = enrolled.participant.id
-    participant = browser.new_page()  # type: ignore[attr-defined]
-    participant.set_default_timeout(30_000)
-    participant.goto(f"{server.url}/join/{enrolled.token}")
-    participant.check("#agree")
-    participant.click("main button[type=submit]")
-    participant.wait_for_url("**/s/demographics")
-    participant.click("main button[type=submit]")
-    participant.wait_for_url("**/s/tutorial")
-    participant.click("#start-session")
-    participant.wait_for_url("**/s/editor")
+    participant = participant_in_the_editor(browser, server, enrolled.token)
 
-    page = browser.new_page()  # type: ignore[attr-defined]
-    page.set_default_timeout(30_000)
-    page.goto(f"{server.url}/researcher/login")
-    page.fill("#username", "ada")
-    page.fill("#password", "a long password")
-    page.click("main button[type=submit]")
-    page.wait_for_url("**/researcher")
+    page = researcher_page(browser, server)
     page.goto(f"{server.url}/researcher/studies/demo")
     page.click(f"#P{number:04d} a")
     page.wait_for_url(f"**/participants/{number}")
@@ -155,27 +161,12 @@ def test_the_monitor_shows_a_run_started_in_a_participants_browser(
         create_researcher(db, "ada", "a long password", Role.RESEARCHER)
         enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
         pseudonym = enrolled.participant.pseudonym
-    page = browser.new_page()  # type: ignore[attr-defined]
-    page.set_default_timeout(30_000)
-    page.goto(f"{server.url}/researcher/login")
-    page.fill("#username", "ada")
-    page.fill("#password", "a long password")
-    page.click("main button[type=submit]")
-    page.wait_for_url("**/researcher")
+    page = researcher_page(browser, server)
     page.goto(f"{server.url}/researcher/studies/demo/monitor")
     page.wait_for_selector(f"#{pseudonym}")
     assert page.text_content(f"#{pseudonym} .status") == "not started (session 1)"
 
-    participant = browser.new_page()  # type: ignore[attr-defined]
-    participant.set_default_timeout(30_000)
-    participant.goto(f"{server.url}/join/{enrolled.token}")
-    participant.check("#agree")
-    participant.click("main button[type=submit]")
-    participant.wait_for_url("**/s/demographics")
-    participant.click("main button[type=submit]")
-    participant.wait_for_url("**/s/tutorial")
-    participant.click("#start-session")
-    participant.wait_for_url("**/s/editor")
+    participant = participant_in_the_editor(browser, server, enrolled.token)
     participant.wait_for_selector(".CodeMirror")
     page.wait_for_function(
         f"() => document.querySelector('#{pseudonym} .status').textContent.startsWith('editing')"

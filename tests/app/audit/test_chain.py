@@ -17,9 +17,8 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import check_chain
 from app.core.db import make_session_factory
-from app.models import AuditEvent, Role
-from app.researchers.service import create_researcher
-from tests.fixtures.web import Bot, make_app, web_settings
+from app.models import AuditEvent
+from tests.fixtures.web import make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -79,13 +78,9 @@ def app(engine: Engine, tmp_path: Path) -> FastAPI:
 def test_the_page_filters_says_whether_the_chain_holds_and_exports_csv(
     app: FastAPI, engine: Engine, db: Session
 ) -> None:
-    create_researcher(db, "ada", "a long password", Role.RESEARCHER)
-    db.commit()
     write_rows(engine, "researcher:1", 3)
     write_rows(engine, "scheduler", 2)
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": "ada", "password": "a long password"})
+    bot = new_researcher(app, db)
     page = bot.open("/researcher/audit?actor=scheduler")
     assert page.status_code == 200
     assert "The chain holds: 5 rows linked" in page.text
@@ -98,3 +93,15 @@ def test_the_page_filters_says_whether_the_chain_holds_and_exports_csv(
     db.execute(update(AuditEvent).where(AuditEvent.id == first).values(actor="nobody"))
     db.commit()
     assert f"The chain breaks at row #{first}" in bot.open("/researcher/audit").text
+
+
+def test_the_log_comes_in_pages_that_keep_their_filter(app: FastAPI, engine: Engine, db: Session) -> None:
+    with make_session_factory(engine)() as writer, writer.begin():
+        writer.add_all([AuditEvent(actor="scheduler", action="test", reason=str(i)) for i in range(201)])
+        writer.add(AuditEvent(actor="other", action="test"))
+    bot = new_researcher(app, db)
+    first = bot.open("/researcher/audit?actor=scheduler")
+    assert "Page 1 of 2" in first.text and first.text.count("<td>scheduler</td>") == 200
+    assert 'href="?action=&amp;actor=scheduler&amp;study=&amp;page=2"' in first.text
+    second = bot.open("/researcher/audit?action=&actor=scheduler&study=&page=2")
+    assert second.text.count("<td>scheduler</td>") == 1 and "<td>other</td>" not in second.text

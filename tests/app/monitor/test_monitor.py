@@ -14,12 +14,11 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory, utcnow
 from app.editor.service import start_editing
-from app.models import Participant, Role, RunStatus, StudySession
+from app.models import Participant, RunStatus, StudySession
 from app.monitor.service import SPARK_POINTS, thinned
 from app.participation.service import withdraw
-from app.researchers.service import create_researcher
 from tests.fixtures.runs import make_batch, make_run, worker_beating
-from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+from tests.fixtures.web import enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -27,15 +26,6 @@ pytestmark = pytest.mark.db
 @pytest.fixture
 def app(engine: Engine, tmp_path: Path) -> FastAPI:
     return make_app(web_settings(str(tmp_path)), make_session_factory(engine))
-
-
-def researcher(app: FastAPI, db: Session) -> Bot:
-    create_researcher(db, "ada", "a long password", Role.RESEARCHER)
-    db.commit()
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": "ada", "password": "a long password"})
-    return bot
 
 
 def first_session(db: Session, participant: Participant) -> StudySession:
@@ -76,7 +66,7 @@ def by_pseudonym(data: dict) -> dict[str, dict]:  # type: ignore[type-arg]
 def test_each_participant_has_the_status_that_what_happened_says(
     app: FastAPI, db: Session, room: dict[str, Participant]
 ) -> None:
-    bot = researcher(app, db)
+    bot = new_researcher(app, db)
     data = bot.client.get("/researcher/studies/demo/monitor.json").json()
     rows = by_pseudonym(data)
     status = {name: rows[p.pseudonym]["status"] for name, p in room.items()}
@@ -99,7 +89,7 @@ def test_each_participant_has_the_status_that_what_happened_says(
 
 
 def test_the_filter_pages_and_refusals(app: FastAPI, db: Session, room: dict[str, Participant]) -> None:
-    bot = researcher(app, db)
+    bot = new_researcher(app, db)
     editing = bot.client.get("/researcher/studies/demo/monitor.json", params={"status": "editing"}).json()
     assert editing["total"] == 2 and {r["status"] for r in editing["rows"]} == {"editing"}
     asleep = bot.client.get("/researcher/studies/demo/monitor.json", params={"status": "asleep"})
@@ -120,7 +110,7 @@ def test_the_latest_runs_curve_is_thinned_for_its_sparkline(
     run.batches = [make_batch(index=i) for i in range(100)]
     db.add(run)
     db.commit()
-    rows = by_pseudonym(researcher(app, db).client.get("/researcher/studies/demo/monitor.json").json())
+    rows = by_pseudonym(new_researcher(app, db).client.get("/researcher/studies/demo/monitor.json").json())
     curve = rows[room["done"].pseudonym]["curve"]
     assert len(curve) == SPARK_POINTS and curve[0] == 50.0 and curve[-1] == 50.0 - 99
 

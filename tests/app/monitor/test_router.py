@@ -26,9 +26,8 @@ from app.models import (
     SessionStatus,
     StudySession,
 )
-from app.researchers.service import create_researcher
 from tests.fixtures.runs import make_batch, make_run
-from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -50,15 +49,6 @@ def editing(db: Session) -> tuple[Participant, StudySession]:
     return participant, session
 
 
-def signed_in(app: FastAPI, db: Session, role: Role = Role.RESEARCHER) -> Bot:
-    create_researcher(db, role.value, "a long password", role)
-    db.commit()
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": role.value, "password": "a long password"})
-    return bot
-
-
 def control(bot: Bot, participant: Participant, action: str, **fields: str):  # type: ignore[no-untyped-def]
     bot.open(f"/researcher/studies/demo/participants/{participant.id}")
     return bot.submit(f"/researcher/studies/demo/participants/{participant.id}/sessions/1/{action}", fields)
@@ -78,7 +68,7 @@ def test_pause_resume_and_extend_move_the_clock_with_their_reasons(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, session = editing
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     deadline = session.deadline_at
     assert deadline is not None
     page = control(bot, participant, "pause", reason="fire alarm")
@@ -118,7 +108,7 @@ def test_a_control_without_a_reason_or_with_bad_minutes_is_refused_and_changes_n
     message: str,
 ) -> None:
     participant, session = editing
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     deadline = session.deadline_at
     answer = control(bot, participant, action, **fields)
     assert answer.status_code == 400 and message in answer.text
@@ -131,7 +121,7 @@ def test_submit_now_submits_the_last_saved_code_and_moves_the_participant_on(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, session = editing
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     page = control(bot, participant, "submit", reason="the participant had to leave")
     assert page.status_code == 200 and "Session 1 is submitted" in page.text
     db.expire_all()
@@ -149,7 +139,7 @@ def test_the_page_and_controls_stay_within_their_study_and_know_their_actions(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, _ = editing
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     assert bot.open(f"/researcher/studies/demo/participants/{participant.id}").status_code == 200
     assert bot.open(f"/researcher/studies/exp1-soccer/participants/{participant.id}").status_code == 404
     assert bot.open("/researcher/studies/demo/participants/99999").status_code == 404
@@ -163,7 +153,7 @@ def test_an_assistant_sees_no_participant_page_and_changes_no_clock(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, session = editing
-    assistant = signed_in(app, db, Role.ASSISTANT)
+    assistant = new_researcher(app, db, Role.ASSISTANT)
     assert assistant.open(f"/researcher/studies/demo/participants/{participant.id}").status_code == 403
     base = f"/researcher/studies/demo/participants/{participant.id}/sessions/1"
     for action in ("pause", "extend", "submit"):
@@ -188,7 +178,7 @@ def test_the_editing_history_compares_any_two_versions_and_steps_through_them(
     first = save(db, session, 1, "def shaping(s, a, n):\n    return 0.0\n")
     second = save(db, session, 2, "def shaping(s, a, n):\n    return 0.5\n")
     third = save(db, session, 3, "def shaping(s, a, n):\n    # closer\n    return 0.5\n", "run")
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     base = f"/researcher/studies/demo/participants/{participant.id}/sessions/1/history"
     whole = bot.open(base)
     assert whole.status_code == 200 and "3 saved versions" in whole.text
@@ -211,7 +201,7 @@ def test_an_exclusion_needs_a_reason_is_audited_and_the_study_goes_on(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, session = editing
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     page = f"/researcher/studies/demo/participants/{participant.id}"
     bot.open(page)
     assert bot.submit(f"{page}/exclude", {"reason": " "}).status_code == 400
@@ -243,7 +233,7 @@ def test_a_runs_page_shows_its_code_with_the_error_line_marked_and_its_curve(
     run.batches = [make_batch(index=i) for i in range(3)]
     db.add(run)
     db.commit()
-    bot = signed_in(app, db)
+    bot = new_researcher(app, db)
     listing = bot.open(f"/researcher/studies/demo/participants/{participant.id}")
     link = f"/researcher/studies/demo/participants/{participant.id}/runs/{run.id}"
     assert f'href="{link}"' in listing.text

@@ -13,7 +13,7 @@ from sqlalchemy.orm import Session
 from app.core.db import make_session_factory
 from app.models import AuditEvent, Researcher, Role
 from app.researchers.service import create_researcher
-from tests.fixtures.web import Bot, make_app, web_settings
+from tests.fixtures.web import make_app, signed_in_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -23,23 +23,15 @@ def app(engine: Engine, tmp_path: Path) -> FastAPI:
     return make_app(web_settings(str(tmp_path)), make_session_factory(engine))
 
 
-def signed_in(app: FastAPI, username: str, password: str = "a long password") -> Bot:
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": username, "password": password})
-    assert bot.path == "/researcher", username
-    return bot
-
-
 def test_an_administrator_adds_an_account_that_can_sign_in(app: FastAPI, db: Session) -> None:
     create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
     db.commit()
-    admin = signed_in(app, "root")
+    admin = signed_in_researcher(app, "root")
     admin.open("/researcher/accounts")
     form = {"username": "grace", "role": "assistant", "password": "another long one"}
     admin.submit("/researcher/accounts", form)
     assert admin.path == "/researcher/accounts" and "Saved: grace" in admin.page.text  # type: ignore[union-attr]
-    grace = signed_in(app, "grace", "another long one")
+    grace = signed_in_researcher(app, "grace", "another long one")
     assert grace.open("/researcher/studies/load").status_code == 403, "an assistant"
     event = db.scalars(select(AuditEvent).where(AuditEvent.action == "account_created")).one()
     assert event.detail == {"username": "grace", "role": "assistant"}
@@ -60,7 +52,7 @@ def test_a_bad_account_is_refused_with_its_reason_and_nothing_is_stored(
 ) -> None:
     create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
     db.commit()
-    admin = signed_in(app, "root")
+    admin = signed_in_researcher(app, "root")
     admin.open("/researcher/accounts")
     answer = admin.submit("/researcher/accounts", form)
     assert answer.status_code == 400 and message in answer.text
@@ -73,13 +65,13 @@ def test_a_role_change_applies_at_once_and_the_last_administrator_stays(app: Fas
     root = create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
     ada = create_researcher(db, "ada", "a long password", Role.RESEARCHER)
     db.commit()
-    admin = signed_in(app, "root")
-    researcher = signed_in(app, "ada")
+    admin = signed_in_researcher(app, "root")
+    researcher = signed_in_researcher(app, "ada")
     assert researcher.open("/researcher/audit").status_code == 200
     admin.open("/researcher/accounts")
     admin.submit(f"/researcher/accounts/{ada.id}/role", {"role": "assistant"})
     assert researcher.open("/researcher/audit").url.path == "/researcher/login", "signed out by the change"
-    again = signed_in(app, "ada")
+    again = signed_in_researcher(app, "ada")
     assert again.open("/researcher/audit").status_code == 403
     refused = admin.submit(f"/researcher/accounts/{root.id}/role", {"role": "researcher"})
     assert refused.status_code == 400 and "last administrator" in refused.text
@@ -90,7 +82,7 @@ def test_a_role_change_applies_at_once_and_the_last_administrator_stays(app: Fas
 def test_only_administrators_manage_accounts(app: FastAPI, db: Session) -> None:
     create_researcher(db, "ada", "a long password", Role.RESEARCHER)
     db.commit()
-    researcher = signed_in(app, "ada")
+    researcher = signed_in_researcher(app, "ada")
     assert researcher.open("/researcher/accounts").status_code == 403
     form = {"username": "eve", "role": "administrator", "password": "a long password"}
     assert researcher.submit("/researcher/accounts", form).status_code == 403

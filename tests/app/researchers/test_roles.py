@@ -16,9 +16,8 @@ from sqlalchemy.orm import Session
 from app.core.db import make_session_factory
 from app.editor.service import start_editing
 from app.models import AuditEvent, Participant, Role, StudySession, StudyVersion
-from app.researchers.service import create_researcher
 from tests.fixtures.runs import make_run
-from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
+from tests.fixtures.web import enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -76,16 +75,6 @@ def state(db: Session) -> tuple[int, ...]:
     return (*counts, int(session.paused_at is not None))
 
 
-def signed_in(app: FastAPI, db: Session, role: Role) -> Bot:
-    create_researcher(db, role.value, "a long password", role)
-    db.commit()
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": role.value, "password": "a long password"})
-    assert bot.path == "/researcher"
-    return bot
-
-
 @pytest.fixture
 def values(db: Session) -> dict[str, str]:
     """A path parameter's real value: the demo study, its participant editing session 1, a run
@@ -114,7 +103,7 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
     assert set(routes) >= OPEN_TO_ASSISTANTS
     guarded = [route for route in routes if route not in OPEN_TO_ASSISTANTS]
     assert len(guarded) >= 7, guarded
-    assistant = signed_in(app, db, Role.ASSISTANT)
+    assistant = new_researcher(app, db, Role.ASSISTANT)
     before = state(db)
     for method, path in guarded:
         url = filled(path, values)
@@ -131,7 +120,7 @@ def test_researchers_reach_every_page_but_the_accounts_which_are_the_administrat
     app: FastAPI, db: Session, values: dict[str, str]
 ) -> None:
     for role in (Role.RESEARCHER, Role.ADMINISTRATOR):
-        bot = signed_in(app, db, role)
+        bot = new_researcher(app, db, role)
         for method, path in researcher_routes(app):
             if method == "GET":
                 answer = bot.client.get(filled(path, values), params={"from": "1", "to": "1"})

@@ -16,9 +16,8 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory
 from app.models import AuditEvent, Participant, Role, Study, StudyVersion
-from app.researchers.service import create_researcher
 from app.studies.schemas import STUDIES_DIR
-from tests.fixtures.web import Bot, make_app, web_settings
+from tests.fixtures.web import Bot, make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -31,17 +30,6 @@ def app(engine: Engine, tmp_path: Path) -> FastAPI:
     return make_app(web_settings(str(tmp_path)), make_session_factory(engine))
 
 
-def signed_in(app: FastAPI, db: Session, role: Role) -> Bot:
-    """A researcher of ``role``, signed in."""
-    create_researcher(db, role.value, "a long password", role)
-    db.commit()
-    bot = Bot(app)
-    bot.open("/researcher/login")
-    bot.submit("/researcher/login", {"username": role.value, "password": "a long password"})
-    assert bot.path == "/researcher"
-    return bot
-
-
 def count(db: Session, model: type) -> int:
     db.expire_all()
     return int(db.scalar(select(func.count()).select_from(model)) or 0)
@@ -50,7 +38,7 @@ def count(db: Session, model: type) -> int:
 def test_a_study_file_loads_from_the_browser_once_then_as_a_new_version_when_changed(
     app: FastAPI, db: Session
 ) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.open("/researcher/studies/load")
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     assert bot.path == "/researcher/studies/demo"
@@ -70,7 +58,7 @@ def test_a_study_file_loads_from_the_browser_once_then_as_a_new_version_when_cha
 def test_a_bad_study_file_lists_every_problem_keeps_the_text_and_stores_nothing(
     app: FastAPI, db: Session
 ) -> None:
-    bot = signed_in(app, db, Role.ADMINISTRATOR)
+    bot = new_researcher(app, db, Role.ADMINISTRATOR)
     broken = DEMO.replace("[[groups]]", "[[groups]]\nbuiltin_shapin = true", 1).replace(
         'slug = "demo"', 'slug = "Not A Slug!"'
     )
@@ -91,7 +79,7 @@ def test_a_bad_study_file_lists_every_problem_keeps_the_text_and_stores_nothing(
 def test_enrolled_participants_get_slips_and_a_csv_whose_codes_and_links_sign_in(
     app: FastAPI, db: Session
 ) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     sheet = bot.submit("/researcher/studies/demo/enrol", {"count": "3", "format": "sheet"})
     assert sheet.status_code == 200
@@ -121,7 +109,7 @@ def test_enrolled_participants_get_slips_and_a_csv_whose_codes_and_links_sign_in
 def test_an_enrolment_count_out_of_range_is_refused_and_enrols_nobody(
     app: FastAPI, db: Session, wrong: str
 ) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     answer = bot.submit("/researcher/studies/demo/enrol", {"count": wrong, "format": "sheet"})
     assert answer.status_code == 400
@@ -132,10 +120,10 @@ def test_an_enrolment_count_out_of_range_is_refused_and_enrols_nobody(
 def test_an_assistant_may_not_load_studies_or_see_codes_and_changes_nothing(
     app: FastAPI, db: Session
 ) -> None:
-    researcher = signed_in(app, db, Role.RESEARCHER)
+    researcher = new_researcher(app, db, Role.RESEARCHER)
     researcher.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     before = count(db, AuditEvent)
-    assistant = signed_in(app, db, Role.ASSISTANT)
+    assistant = new_researcher(app, db, Role.ASSISTANT)
     assert assistant.open("/researcher/studies/load").status_code == 403
     assert assistant.open("/researcher/studies/demo").status_code == 403
     changed = DEMO.replace('title = "', 'title = "Changed: ', 1)
@@ -155,7 +143,7 @@ def test_the_study_pages_need_a_signed_in_researcher(app: FastAPI, db: Session) 
 
 
 def test_two_versions_diff_as_the_lines_that_changed(app: FastAPI, db: Session) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     changed = DEMO.replace('title = "', 'title = "Changed: ', 1)
     bot.submit("/researcher/studies/load", {"study": changed, "filename": "demo.toml"})
@@ -172,7 +160,7 @@ def test_two_versions_diff_as_the_lines_that_changed(app: FastAPI, db: Session) 
 def test_a_withdrawal_needs_a_reason_names_the_researcher_and_stays_in_its_study(
     app: FastAPI, db: Session
 ) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     bot.submit("/researcher/studies/demo/enrol", {"count": "2", "format": "csv"})
     first, second = db.scalars(select(Participant).order_by(Participant.id)).all()
@@ -192,7 +180,7 @@ def test_a_withdrawal_needs_a_reason_names_the_researcher_and_stays_in_its_study
 
 
 def test_participants_come_a_hundred_to_a_page(app: FastAPI, db: Session) -> None:
-    bot = signed_in(app, db, Role.RESEARCHER)
+    bot = new_researcher(app, db, Role.RESEARCHER)
     bot.submit("/researcher/studies/load", {"study": DEMO, "filename": "demo.toml"})
     bot.submit("/researcher/studies/demo/enrol", {"count": "105", "format": "csv"})
     first = bot.open("/researcher/studies/demo")
