@@ -9,12 +9,13 @@ from typing import Annotated
 import anyio
 from fastapi import Depends, HTTPException, Request
 from fastapi.concurrency import run_in_threadpool
+from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.core.config import Settings
 from app.core.gate import DatabaseGate
 from app.jobs import QueueUnavailable
-from app.models import Participant, Researcher, Role, StudySession, StudyVersion
+from app.models import Participant, Researcher, Role, Study, StudyAssistant, StudySession, StudyVersion
 from app.participation.service import session_of
 from app.runs.service import RUN_TASK, fail_unsent_runs
 from app.studies.schemas import Group, StudyFile
@@ -127,6 +128,38 @@ def managing_researcher(researcher: CurrentResearcher) -> Researcher:
 
 
 ManagingResearcher = Annotated[Researcher, Depends(managing_researcher)]
+
+
+NOT_ASSIGNED = (
+    "This study's monitor and session controls are for researchers, and for the assistants an "
+    "administrator assigned to the study."
+)
+
+
+def study_staff(slug: str, researcher: CurrentResearcher, db: DbDep) -> Researcher:
+    """The signed-in researcher, if they may watch study ``slug`` and control its sessions: a
+    researcher or administrator, or an assistant assigned to the study."""
+    if researcher.role in MANAGING_ROLES or is_assigned(db, researcher, slug):
+        return researcher
+    raise HTTPException(403, NOT_ASSIGNED)
+
+
+def is_assigned(db: Session, researcher: Researcher, slug: str) -> bool:
+    """Whether the researcher is an assistant assigned to the study ``slug``."""
+    assigned = (
+        select(StudyAssistant.study_id)
+        .join(Study, Study.id == StudyAssistant.study_id)
+        .where(StudyAssistant.researcher_id == researcher.id, Study.slug == slug)
+    )
+    return researcher.role == Role.ASSISTANT and db.scalar(assigned) is not None
+
+
+StudyStaff = Annotated[Researcher, Depends(study_staff)]
+
+
+def may_manage(researcher: Researcher) -> bool:
+    """Whether the researcher's role sees codes, links, code and exports."""
+    return researcher.role in MANAGING_ROLES
 
 
 def administrator(researcher: CurrentResearcher) -> Researcher:

@@ -29,11 +29,13 @@ from app.core.templating import render, templates
 from app.deps import NotSignedIn
 from app.editor.router import router as editor_router
 from app.monitor.router import router as monitor_router
+from app.participants.router import router as participants_router
 from app.participation.router import router as participation_router
 from app.participation.service import submit_due_sessions
 from app.researchers.router import router as researchers_router
 from app.runs.router import router as runs_router
 from app.runs.service import fail_runs_without_workers
+from app.sessions.router import router as sessions_router
 from app.studies.router import router as studies_router
 
 log = logging.getLogger(__name__)
@@ -88,6 +90,9 @@ def create_app(
         researchers_router,
         studies_router,
         monitor_router,
+        # Before the session controls: its fixed paths (…/sessions/{n}/tags) win over {action}.
+        participants_router,
+        sessions_router,
         audit_router,
     )
     for router in routers:

@@ -172,17 +172,15 @@ def change_clock(who: str, change: str, reason: str, minutes: float = 0) -> None
     """Apply one clock change to the participant's current session."""
     from app.editor import service as editor
     from app.participation.service import by_code, by_pseudonym, session_of
+    from app.sessions.service import change_session
 
     with database()() as db, db.begin():
         participant = by_pseudonym(db, who) or by_code(db, who)
         session = None if participant is None else session_of(db, participant)
-        if session is None:
+        if participant is None or session is None:
             raise click.ClickException(f"no participant {who!r} (a pseudonym such as P0007, or a code)")
         try:
-            if change == "extend":
-                editor.extend(db, session, "cli", minutes, reason)
-            else:
-                getattr(editor, change)(db, session, "cli", reason)
+            change_session(db, participant, session, change, "cli", reason, minutes)
         except (ValueError, Conflict) as error:
             raise click.ClickException(str(error)) from None
         left = editor.remaining_seconds(session)

@@ -229,12 +229,43 @@ def claim_seq(db: Session, session: StudySession, seq: int, strictly_newer: bool
 def current_source(db: Session, session: StudySession, group: Group) -> str:
     """The code to show: the last saved, or the template."""
     snapshot = last_snapshot(db, session.id)
-    return snapshot.source if snapshot is not None else starting_source(session, group)
+    return snapshot.source if snapshot is not None else starting_source(db, session, group)
 
 
-def starting_source(session: StudySession, group: Group) -> str:
-    """The template the session's participant starts from (the group's tile coding has its own QA)."""
+def starting_source(db: Session, session: StudySession, group: Group) -> str:
+    """The code the session's participant starts from: the condition's template (the group's tile
+    coding has its own QA), or for QRS after QR and QS sessions, the participant's own two."""
+    if session.condition == "QRS":
+        own = own_submissions(db, session, ("QR", "QS"))
+        if len(own) == 2:
+            return qrs_from(own["QR"], own["QS"])
     return template_source(session.domain, session.condition, group.tile_coding)
+
+
+def own_submissions(db: Session, session: StudySession, conditions: tuple[str, ...]) -> dict[str, Submission]:
+    """The participant's earlier submissions of these conditions, by condition."""
+    rows = db.execute(
+        select(StudySession.condition, Submission)
+        .join(Submission, Submission.session_id == StudySession.id)
+        .where(
+            StudySession.participant_id == session.participant_id,
+            StudySession.number < session.number,
+            StudySession.condition.in_(conditions),
+        )
+    ).all()
+    return {condition: submission for condition, submission in rows}
+
+
+def qrs_from(shaping: Submission, similarities: Submission) -> str:
+    """A QRS file that starts as the participant's own QR and QS submissions, one after the other."""
+    return (
+        "# Shaping and similarities (QRS), starting from your own two submissions: your reward\n"
+        "# shaping first, then your similarities. Both functions must be in this file; rename a\n"
+        "# helper that the two files both define before you run it.\n\n"
+        f"{shaping.source.rstrip()}\n\n\n"
+        "# --- your similarities -------------------------------------------------------------\n\n"
+        f"{similarities.source.rstrip()}\n"
+    )
 
 
 def static_check(source: str, condition: str, tile_coding: bool) -> StaticError | None:
@@ -311,11 +342,12 @@ def submit(
     group: Group,
     automatic: bool,
     now: datetime | None = None,
-    by: tuple[str, str] = ("scheduler", "the deadline passed"),
+    by: tuple[str, str] | None = ("scheduler", "the deadline passed"),
 ) -> Submission | None:
     """Submit the session's last saved code (its template if none was saved); None if it was already
     submitted. The participant stays on the editor page: the flow moves them on. ``by`` is who
-    submitted an automatic submission and why (the audit log's actor and reason)."""
+    submitted an automatic submission and why (the audit log's actor and reason); None when the
+    caller writes the audit row itself."""
     now = now or utcnow()
     changed = updated(
         db,
@@ -327,7 +359,7 @@ def submit(
         return None
     db.refresh(session)
     snapshot = last_snapshot(db, session.id)
-    source = snapshot.source if snapshot is not None else starting_source(session, group)
+    source = snapshot.source if snapshot is not None else starting_source(db, session, group)
     submission = Submission(
         session_id=session.id,
         snapshot_id=snapshot.id if snapshot else None,
@@ -348,7 +380,7 @@ def submit(
         )
         .values(submitted_at=now)
     )
-    if automatic:
+    if automatic and by is not None:
         actor, reason = by
         audit(db, session, actor, "auto_submit", reason)
     db.flush()
@@ -375,40 +407,6 @@ def is_overdue(session: StudySession, now: datetime | None = None) -> bool:
     return session.status == SessionStatus.EDITING and not accepts_code(session, now or utcnow())
 
 
-def pause(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
-    """Stop the session's clock, with the reason in the audit log."""
-    require_reason(reason)
-    if session.paused_at is not None or session.status != SessionStatus.EDITING:
-        raise Conflict("Only a running clock can be paused.")
-    session.paused_at = now or utcnow()
-    audit(db, session, actor, "pause", reason)
-
-
-def resume(db: Session, session: StudySession, actor: str, reason: str, now: datetime | None = None) -> None:
-    """Restart a paused clock; the deadline moves on by the pause's length."""
-    require_reason(reason)
-    if session.paused_at is None:
-        raise Conflict("The clock is not paused.")
-    now = now or utcnow()
-    paused = (now - session.paused_at).total_seconds()
-    session.paused_seconds += paused
-    if session.deadline_at is not None:
-        session.deadline_at += timedelta(seconds=paused)
-    session.paused_at = None
-    audit(db, session, actor, "resume", reason, {"paused_seconds": paused})
-
-
-def extend(db: Session, session: StudySession, actor: str, minutes: float, reason: str) -> None:
-    """Give the session more time, with the reason in the audit log."""
-    require_reason(reason)
-    if session.status != SessionStatus.EDITING or session.deadline_at is None:
-        raise Conflict("Only a running, timed session can be extended.")
-    if not 0 < minutes <= 600:
-        raise ValueError("Extend by more than 0 and at most 600 minutes.")
-    session.deadline_at += timedelta(minutes=minutes)
-    audit(db, session, actor, "extend", reason, {"minutes": minutes})
-
-
 def audit(
     db: Session,
     session: StudySession,
@@ -430,12 +428,6 @@ def audit(
             detail=detail,
         )
     )
-
-
-def require_reason(reason: str) -> None:
-    """A researcher's change to a session needs a reason, for the audit log."""
-    if not reason.strip():
-        raise ValueError("Give a reason: it goes into the audit log.")
 
 
 def baseline_name(domain_id: str, procedure: str, options: dict[str, bool] | None = None) -> str:

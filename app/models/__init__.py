@@ -2,9 +2,10 @@
 
 from app.models.base import Base, UTCDateTime
 from app.models.event import AuditEvent, PageEvent
+from app.models.expert import InterviewAnswer, SubmissionTag
 from app.models.participant import Consent, Demographics, Page, Participant
 from app.models.questionnaire import LikertAnswer, TlxResponse
-from app.models.researcher import Researcher, Role
+from app.models.researcher import Researcher, Role, StudyAssistant
 from app.models.run import Evaluation, EvaluationStatus, Run, RunBatch, RunKind, RunStatus
 from app.models.session import CodeSnapshot, SessionStatus, SnapshotReason, StudySession, Submission
 from app.models.study import Study, StudyVersion
@@ -18,6 +19,7 @@ __all__ = [
     "Demographics",
     "Evaluation",
     "EvaluationStatus",
+    "InterviewAnswer",
     "LikertAnswer",
     "Page",
     "PageEvent",
@@ -31,9 +33,11 @@ __all__ = [
     "SessionStatus",
     "SnapshotReason",
     "Study",
+    "StudyAssistant",
     "StudySession",
     "StudyVersion",
     "Submission",
+    "SubmissionTag",
     "TlxResponse",
     "UTCDateTime",
     "WorkerHeartbeat",

@@ -48,7 +48,9 @@ class AuditEvent(Base):
     participant_id: Mapped[int | None] = mapped_column(
         ForeignKey("participants.id", ondelete="CASCADE"), index=True
     )
-    session_id: Mapped[int | None] = mapped_column(ForeignKey("sessions.id", ondelete="CASCADE"))
+    session_id: Mapped[int | None]
+    """The session the action was about. Not a foreign key: deleting a participant's sessions on
+    request must not delete (or change) the audit rows about them, which would break the chain."""
     reason: Mapped[str | None] = mapped_column(String(1000))
     detail: Mapped[dict[str, Any] | None] = mapped_column(json_type())
     prev_sha256: Mapped[str | None] = mapped_column(String(64))

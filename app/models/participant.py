@@ -18,6 +18,7 @@ class Page(StrEnum):
 
     CONSENT = "consent"
     DEMOGRAPHICS = "demographics"
+    ORDER = "order"
     TUTORIAL = "tutorial"
     EDITOR = "editor"
     TLX = "tlx"
@@ -61,6 +62,9 @@ class Participant(Base):
     """When a researcher excluded the participant from the analysis (they may go on as before)."""
     excluded_reason: Mapped[str | None] = mapped_column(String(1000))
     last_seen_at: Mapped[datetime | None]
+    deleted_at: Mapped[datetime | None]
+    """When the participant's data was deleted on their request; the row stays as a tombstone,
+    so that the study's counts and the audit log's rows about them still add up."""
     session_epoch: Mapped[int] = mapped_column(default=0, server_default="0")
     """Signed-in cookies carry it; signing out (on a shared lab machine) increments it."""
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from enum import StrEnum
 
-from sqlalchemy import CheckConstraint, String
+from sqlalchemy import CheckConstraint, ForeignKey, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.core.db import utcnow
@@ -34,3 +34,15 @@ class Researcher(Base):
     last_login_at: Mapped[datetime | None]
     session_epoch: Mapped[int] = mapped_column(default=0, server_default="0")
     """Signed in cookies carry it; signing out increments it, so every copy of them stops working."""
+
+
+class StudyAssistant(Base):
+    """An assistant's assignment to a study: its monitor and session controls are theirs."""
+
+    __tablename__ = "study_assistants"
+
+    researcher_id: Mapped[int] = mapped_column(
+        ForeignKey("researchers.id", ondelete="CASCADE"), primary_key=True
+    )
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"), primary_key=True)
+    assigned_at: Mapped[datetime] = mapped_column(default=utcnow)

@@ -1,4 +1,4 @@
-"""A participant as researchers see them, and the session controls (each audited)."""
+"""The live monitor: one row per participant, derived from what happened, and the worker side."""
 
 from __future__ import annotations
 
@@ -9,13 +9,9 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
-from app.core.diffs import unified_lines
-from app.core.errors import Conflict
 from app.core.timestamps import iso_utc
 from app.editor import service as editor
 from app.models import (
-    CodeSnapshot,
-    LikertAnswer,
     Page,
     Participant,
     Run,
@@ -26,103 +22,14 @@ from app.models import (
     Study,
     StudySession,
     StudyVersion,
-    Submission,
-    TlxResponse,
     WorkerHeartbeat,
 )
-from app.participation.service import submit_session
-from app.studies.service import study_of
-
-ACTIONS = ("pause", "resume", "extend", "submit")
-
-
-@dataclass
-class SessionView:
-    """One session with what a researcher needs to see of it."""
-
-    session: StudySession
-    remaining_seconds: float | None
-    runs: list[Run]
-    snapshots: int
-    tlx: TlxResponse | None
-    likert: list[LikertAnswer]
-
-    @property
-    def editing(self) -> bool:
-        """Whether the participant is in this session's editor (its clock can be changed)."""
-        return self.session.status == SessionStatus.EDITING
-
-
-@dataclass
-class ParticipantView:
-    """A participant of a study, their version's number and their sessions."""
-
-    participant: Participant
-    version: StudyVersion
-    sessions: list[SessionView]
-
-
-def participant_view(db: Session, participant: Participant, now: datetime | None = None) -> ParticipantView:
-    """Everything of the participant's sessions a researcher looks at."""
-    now = now or utcnow()
-    mine = select(StudySession).where(StudySession.participant_id == participant.id)
-    sessions = db.scalars(mine.order_by(StudySession.number)).all()
-    return ParticipantView(
-        participant,
-        db.get_one(StudyVersion, participant.study_version_id),
-        [session_view(db, session, now) for session in sessions],
-    )
 
 
 def time_left(session: StudySession, now: datetime) -> float | None:
     """Seconds left on the clock of a session open in the editor; None for any other."""
     return editor.remaining_seconds(session, now) if session.status == SessionStatus.EDITING else None
 
-
-def session_view(db: Session, session: StudySession, now: datetime) -> SessionView:
-    """One session's clock, runs, editing history's length and questionnaire answers."""
-    snapshots = db.scalar(select(func.count()).where(CodeSnapshot.session_id == session.id)) or 0
-    answers = select(LikertAnswer).where(LikertAnswer.session_id == session.id)
-    return SessionView(
-        session,
-        time_left(session, now),
-        editor.session_runs(db, session.id),
-        int(snapshots),
-        db.scalar(select(TlxResponse).where(TlxResponse.session_id == session.id)),
-        list(db.scalars(answers.order_by(LikertAnswer.position)).all()),
-    )
-
-
-def change_session(
-    db: Session,
-    participant: Participant,
-    session: StudySession,
-    action: str,
-    actor: str,
-    reason: str,
-    minutes: float = 0.0,
-) -> None:
-    """Pause, resume, extend or submit the session now, with the reason in the audit log.
-
-    Raises ValueError for a missing reason or a bad number of minutes, Conflict when the
-    session's state does not allow the action.
-    """
-    if action == "pause":
-        editor.pause(db, session, actor, reason)
-    elif action == "resume":
-        editor.resume(db, session, actor, reason)
-    elif action == "extend":
-        editor.extend(db, session, actor, minutes, reason)
-    elif action == "submit":
-        editor.require_reason(reason)
-        study = study_of(db.get_one(StudyVersion, participant.study_version_id))
-        if not submit_session(db, participant, study, session, automatic=True, by=(actor, reason.strip())):
-            raise Conflict("This session is not open in the editor: there is nothing to submit.")
-    else:
-        raise ValueError(f"unknown action {action!r}; one of {', '.join(ACTIONS)}")
-
-
-# --- the live monitor: one row per participant, derived from what happened -----------------
 
 STATUSES = (
     "not started",
@@ -308,43 +215,3 @@ def queue_status(db: Session, silent_after: float, now: datetime | None = None) 
         "stuck": int(stuck or 0),
         "failed_last_hour": int(failed or 0),
     }
-
-
-def run_of(db: Session, participant: Participant, run_id: int) -> Run | None:
-    """One of the participant's test runs."""
-    return db.scalar(
-        select(Run)
-        .join(StudySession, StudySession.id == Run.session_id)
-        .where(Run.id == run_id, StudySession.participant_id == participant.id)
-    )
-
-
-# --- a session's editing history --------------------------------------------------------------
-
-
-@dataclass
-class History:
-    """A session's saved versions of the code, two of them compared, and its submission."""
-
-    snapshots: list[CodeSnapshot]
-    old: CodeSnapshot | None
-    new: CodeSnapshot | None
-    lines: list[tuple[str, str]]
-    submission: Submission | None
-
-
-def history(db: Session, session: StudySession, old_id: int | None, new_id: int | None) -> History:
-    """The session's snapshots in order, and the diff from ``old_id`` to ``new_id`` (by default
-    from the first to the last). ValueError if either is not one of this session's."""
-    saved = select(CodeSnapshot).where(CodeSnapshot.session_id == session.id)
-    snapshots = list(db.scalars(saved.order_by(CodeSnapshot.id)))
-    submission = db.scalar(select(Submission).where(Submission.session_id == session.id))
-    if not snapshots:
-        return History([], None, None, [], submission)
-    by_id = {snapshot.id: snapshot for snapshot in snapshots}
-    old = by_id.get(old_id) if old_id is not None else snapshots[0]
-    new = by_id.get(new_id) if new_id is not None else snapshots[-1]
-    if old is None or new is None:
-        raise ValueError("That version of the code is not one of this session's.")
-    lines = unified_lines(old.source, new.source, f"#{old.seq} {old.reason}", f"#{new.seq} {new.reason}")
-    return History(snapshots, old, new, lines, submission)

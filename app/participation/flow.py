@@ -1,6 +1,7 @@
 """The study flow as one table: the pages in order, what each shows and does, and when a study uses it.
 
-A participant passes the ONCE pages (consent, demographics) before the first session. Every
+A participant passes the ONCE pages (consent, demographics, their own order where the study lets
+them choose it) before the first session. Every
 session starts on the wait page, left when the session opens, and goes through the SESSION
 pages (tutorial, editor, TLX, Likert); after the last session come the END pages (debrief,
 thank you). A page the study does not use is skipped: the TLX when switched off, the Likert
@@ -53,6 +54,11 @@ def asks_likert(study: StudyFile) -> bool:
     return bool(study.likert.items)
 
 
+def chooses_order(study: StudyFile) -> bool:
+    """Participants put their conditions in their own order (``[sessions] order = "chosen"``)."""
+    return study.sessions.order == "chosen"
+
+
 def has_debrief(study: StudyFile) -> bool:
     """The study has a debriefing text."""
     return study.debrief is not None
@@ -73,6 +79,7 @@ class Step:
 STEPS = (
     Step(Page.CONSENT, Scope.ONCE, pages.show_consent, pages.submit_consent),
     Step(Page.DEMOGRAPHICS, Scope.ONCE, pages.show_demographics, pages.submit_demographics),
+    Step(Page.ORDER, Scope.ONCE, pages.show_order, pages.submit_order, shown=chooses_order),
     # Left when the session opens (service.resolve_page), not by a form.
     Step(Page.WAIT, Scope.BETWEEN, pages.show_wait),
     Step(Page.TUTORIAL, Scope.SESSION, pages.show_tutorial, pages.submit_tutorial),
@@ -129,7 +136,8 @@ def condition_orders(conditions: Sequence[str], scheme: str) -> list[tuple[str, 
     The Latin square is Williams's design: each condition comes in each position equally
     often and, for an even number of conditions, follows every other one equally often.
     """
-    if scheme == "permutations":
+    if scheme in ("permutations", "chosen"):
+        # A chosen order starts from a balanced one: the participant may keep it.
         return list(itertools.permutations(conditions))
     if scheme == "latin_square":
         return williams_square(list(conditions))

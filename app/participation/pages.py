@@ -103,6 +103,23 @@ def submit_demographics(context: PageContext, form: Form) -> None:
     intake.save_demographics(context.db, context.participant, context.study, form)
 
 
+def show_order(context: PageContext, form: Form | None, errors: Errors) -> Response:
+    """The conditions to put in an order, one per session, starting from the balanced one assigned."""
+    current = context.participant.condition_order
+    chosen = form or {f"session_{number}": condition for number, condition in enumerate(current, 1)}
+    conditions = [(condition, editor.CONDITION_TITLES[condition]) for condition in sorted(current)]
+    return context.render(
+        "participation/order.html",
+        {"conditions": conditions, "chosen": chosen, "errors": errors},
+        400 if errors else 200,
+    )
+
+
+def submit_order(context: PageContext, form: Form) -> None:
+    """Plan the sessions in the participant's order."""
+    intake.choose_order(context.db, context.participant, form)
+
+
 def show_tutorial(context: PageContext, form: Form | None, errors: Errors) -> Response:
     """The domain and condition's tutorial, with pictures the platform draws."""
     session = context.session

@@ -217,11 +217,11 @@ def submit_session(
     session: StudySession,
     automatic: bool,
     now: datetime | None = None,
-    by: tuple[str, str] = ("scheduler", "the deadline passed"),
+    by: tuple[str, str] | None = ("scheduler", "the deadline passed"),
 ) -> bool:
     """Submit the session's last saved code and move the participant on from the editor; False if it
     was submitted already (by the participant's click, the scheduler or another request). ``by``:
-    who submitted an automatic submission, and why."""
+    who submitted an automatic submission, and why (None: the caller audits it)."""
     now = now or utcnow()
     group = study.group(participant.group_key)
     if editor.submit(db, session, participant, group, automatic, now, by) is None:
@@ -316,6 +316,12 @@ def end_session(
     next_session = session_of(db, participant)
     if next_session is not None:
         next_session.opens_at = now + timedelta(days=study.sessions.spacing_days)
+
+
+def return_to_editor(participant: Participant) -> Page:
+    """Send the participant back to their current session's editor (a researcher reopened it): the
+    flow's one step backwards."""
+    return _move(participant, Page.EDITOR)
 
 
 def _move(participant: Participant, page: Page) -> Page:

@@ -70,7 +70,7 @@ def home(request: Request, researcher: CurrentResearcher, db: DbDep, settings: S
         "researchers/overview.html",
         {
             "researcher": researcher,
-            "studies": service.overview(db),
+            "studies": service.overview(db, researcher),
             "base_url": settings.base_url,
             "workers": service.worker_status(db, settings.worker_silent_after_seconds),
         },
@@ -89,6 +89,8 @@ def accounts_page(
     context = {
         "researcher": admin,
         "accounts": service.accounts(db),
+        "assigned": service.assignments(db),
+        "studies": service.visible_studies(db, admin),
         "roles": [role.value for role in Role],
         "problem": problem,
         "form": form or {},
@@ -129,6 +131,26 @@ def set_role(
         raise HTTPException(404, "No such account.")
     try:
         service.change_role(db, account, form.get("role", ""), actor_of(admin))
+    except ValueError as error:
+        return accounts_page(request, db, admin, str(error), status_code=400)
+    return RedirectResponse(f"/researcher/accounts?done={account.username}", status_code=303)
+
+
+@router.post("/accounts/{account_id}/studies")
+def assign_studies(
+    request: Request,
+    account_id: Annotated[int, Path(ge=1, le=2**31 - 1)],
+    admin: Administrator,
+    form: PostedForm,
+    db: DbDep,
+) -> Response:
+    """Assign an assistant the studies ticked (``study-<slug>``), audited before and after."""
+    account = db.get(Researcher, account_id)
+    if account is None:
+        raise HTTPException(404, "No such account.")
+    slugs = {key.removeprefix("study-") for key, value in form.items() if key.startswith("study-") and value}
+    try:
+        service.assign_studies(db, account, slugs, actor_of(admin))
     except ValueError as error:
         return accounts_page(request, db, admin, str(error), status_code=400)
     return RedirectResponse(f"/researcher/accounts?done={account.username}", status_code=303)

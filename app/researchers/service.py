@@ -5,13 +5,23 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
 from app.core.security import DUMMY_PASSWORD_HASH, hash_password, verify_password
 from app.core.timestamps import iso_utc
-from app.models import AuditEvent, Participant, Researcher, Role, Run, Study, StudySession, StudyVersion
+from app.models import (
+    AuditEvent,
+    Participant,
+    Researcher,
+    Role,
+    Run,
+    Study,
+    StudyAssistant,
+    StudySession,
+    StudyVersion,
+)
 from app.runs.service import last_worker_seen, workers_alive
 
 USERNAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
@@ -49,10 +59,11 @@ def authenticate(db: Session, username: str, password: str) -> Researcher | None
     return researcher
 
 
-def overview(db: Session) -> list[dict[str, Any]]:
-    """Every study's latest version with its participants and where each of them is."""
+def overview(db: Session, researcher: Researcher) -> list[dict[str, Any]]:
+    """Every study (for an assistant, those assigned to them) with its versions, its participants
+    and where each of them is."""
     studies = []
-    for study in db.scalars(select(Study).order_by(Study.id)).all():
+    for study in visible_studies(db, researcher):
         version_ids = [v.id for v in study.versions]
         participants = db.scalars(
             select(Participant).where(Participant.study_version_id.in_(version_ids)).order_by(Participant.id)
@@ -92,6 +103,45 @@ def worker_status(db: Session, silent_after: float) -> dict[str, Any]:
         "last_seen": iso_utc(seen) if seen else None,
         "unavailable_runs": failed,
     }
+
+
+def visible_studies(db: Session, researcher: Researcher) -> list[Study]:
+    """The studies the researcher works on: all of them, or an assistant's assigned ones."""
+    query = select(Study).order_by(Study.id)
+    if researcher.role == Role.ASSISTANT:
+        query = query.join(StudyAssistant, StudyAssistant.study_id == Study.id).where(
+            StudyAssistant.researcher_id == researcher.id
+        )
+    return list(db.scalars(query))
+
+
+def assignments(db: Session) -> dict[int, set[str]]:
+    """Each assistant's assigned studies' slugs, by account id."""
+    rows = db.execute(select(StudyAssistant.researcher_id, Study.slug).join(Study))
+    assigned: dict[int, set[str]] = {}
+    for researcher_id, slug in rows:
+        assigned.setdefault(researcher_id, set()).add(slug)
+    return assigned
+
+
+def assign_studies(db: Session, assistant: Researcher, slugs: set[str], actor: str) -> None:
+    """Assign the assistant exactly these studies (audited, before and after)."""
+    if assistant.role != Role.ASSISTANT:
+        raise ValueError(
+            f"{assistant.username} is a {assistant.role}: only assistants are assigned to studies."
+        )
+    studies = {study.slug: study for study in db.scalars(select(Study))}
+    unknown = sorted(slugs - set(studies))
+    if unknown:
+        raise ValueError(f"No study {unknown[0]!r} is loaded.")
+    before = assignments(db).get(assistant.id, set())
+    if before == slugs:
+        return
+    db.execute(delete(StudyAssistant).where(StudyAssistant.researcher_id == assistant.id))
+    for slug in sorted(slugs):
+        db.add(StudyAssistant(researcher_id=assistant.id, study_id=studies[slug].id))
+    detail = {"username": assistant.username, "before": sorted(before), "after": sorted(slugs)}
+    db.add(AuditEvent(actor=actor, action="assistant_assigned", detail=detail))
 
 
 def accounts(db: Session) -> list[Researcher]:

@@ -7,11 +7,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, Path, Query, Request
 from fastapi.responses import RedirectResponse, Response
+from sqlalchemy.orm import Session
 
 from app.core.listings import csv_download, page_count
 from app.core.security import verify_csrf
 from app.core.templating import render
 from app.deps import DbDep, ManagingResearcher, PostedForm, SettingsDep, actor_of
+from app.experts import service as experts
+from app.models import StudyVersion
 from app.participation.service import (
     Enrolment,
     audit_participant,
@@ -60,9 +63,7 @@ def study_page(
 ) -> Response:
     """A study's versions (frozen or not, participants in each), the enrolment form, and a
     page of its participants, each with a withdrawal form."""
-    versions = service.versions_of(db, slug)
-    if not versions:
-        raise HTTPException(404, f"No study {slug!r} is loaded.")
+    versions = loaded_versions(db, slug)
     participants, total = service.participants_page(db, slug, page, PARTICIPANTS_PER_PAGE)
     context = {
         "researcher": manager,
@@ -77,6 +78,14 @@ def study_page(
         "total": total,
     }
     return render(request, "studies/study.html", context)
+
+
+def loaded_versions(db: Session, slug: str) -> list[tuple[StudyVersion, int]]:
+    """The study's versions (newest first) with their participant counts, or a 404."""
+    versions = service.versions_of(db, slug)
+    if not versions:
+        raise HTTPException(404, f"No study {slug!r} is loaded.")
+    return versions
 
 
 @router.get("/{slug}/diff")
@@ -160,3 +169,19 @@ def slip(base_url: str, entry: Enrolment) -> dict[str, str]:
         "group": participant.group_key,
         "order": " then ".join(participant.condition_order),
     }
+
+
+@router.get("/{slug}/submissions.csv")
+def submissions_export(slug: str, manager: ManagingResearcher, db: DbDep) -> Response:
+    """Every submission of the study with its development time and tags, as CSV."""
+    loaded_versions(db, slug)
+    return csv_download(
+        f"{slug}-submissions.csv", experts.SUBMISSION_COLUMNS, experts.submission_rows(db, slug)
+    )
+
+
+@router.get("/{slug}/interview.csv")
+def interview_export(slug: str, manager: ManagingResearcher, db: DbDep) -> Response:
+    """Every interview answer typed in for the study's participants, as CSV."""
+    loaded_versions(db, slug)
+    return csv_download(f"{slug}-interview.csv", experts.INTERVIEW_COLUMNS, experts.interview_rows(db, slug))

@@ -47,7 +47,11 @@ ITEM_KEY = re.compile(r"[a-z0-9]+([_-][a-z0-9]+)*")
 SLUG_RULE = "lowercase letters, digits and single dashes between them, like 'exp1-soccer'"
 ITEM_KEY_RULE = "lowercase letters and digits, with single '-' or '_' between them, like 'more_time'"
 STUDY_ERROR = "study"
-ADDED_LATER: dict[tuple[str, ...], object] = {("tlx", "enabled"): True, ("debrief",): None}
+ADDED_LATER: dict[tuple[str, ...], object] = {
+    ("tlx", "enabled"): True,
+    ("debrief",): None,
+    ("interview",): None,
+}
 """Fields added after studies were first stored, by place, with their defaults: a study's data leaves
 them out at their default, so that an unchanged file keeps its fingerprint, and so its version."""
 
@@ -206,8 +210,10 @@ class SessionPlan(StudyModel):
     """Minutes of editing per session; None is no limit (written ``time_limit_minutes = 0``)."""
     spacing_days: float = 7
     """Days from submitting one session until the next opens; 0 opens it at once."""
-    order: Literal["permutations", "latin_square"] = "permutations"
-    """Counterbalancing of the condition order: all permutations, or a Williams Latin square."""
+    order: Literal["permutations", "latin_square", "chosen"] = "permutations"
+    """Counterbalancing of the condition order: all permutations, or a Williams Latin square; or
+    "chosen": participants put the conditions in their own order (Experiment 3's experts did),
+    starting from a balanced one."""
 
     @field_validator("time_limit_minutes", mode="before")
     @classmethod
@@ -392,6 +398,38 @@ class Likert(StudyModel):
             yield ("items", index, "key"), message
 
 
+class InterviewQuestion(StudyModel):
+    """A question a researcher asks after the sessions; the answer is typed in per participant."""
+
+    key: str
+    text: str
+
+    @classmethod
+    def problems(cls, raw: Mapping[str, Any]) -> Iterator[Problem]:
+        """A usable key and wording."""
+        key = raw.get("key")
+        if isinstance(key, str) and not ITEM_KEY.fullmatch(key):
+            yield ("key",), f"{key!r} is not a valid key: use {ITEM_KEY_RULE}"
+        yield from _not_blank(raw, "text")
+
+
+class Interview(StudyModel):
+    """The interview after the last session (the paper's Appendix B for its experts)."""
+
+    questions: list[InterviewQuestion]
+
+    @classmethod
+    def problems(cls, raw: Mapping[str, Any]) -> Iterator[Problem]:
+        """At least one question, and every key once."""
+        questions = raw.get("questions")
+        if isinstance(questions, list) and not questions:
+            yield ("questions",), "must list at least one question (or leave [interview] out)"
+        keys = [(index, _raw(item).get("key")) for index, item in enumerate(_list(questions))]
+        text_keys = [(index, key) for index, key in keys if isinstance(key, str)]
+        for (index,), message in _duplicates(text_keys, "the key of questions"):
+            yield ("questions", index, "key"), message
+
+
 class Debrief(StudyModel):
     """A text shown once after the last session, before the thank-you page."""
 
@@ -419,6 +457,8 @@ class StudyFile(StudyModel):
     likert: Likert
     debrief: Debrief | None = None
     """None: the last session ends on the thank-you page."""
+    interview: Interview | None = None
+    """None: no interview; researchers type the answers in on the participant's page."""
 
     def session_count(self) -> int:
         """Sessions per participant: one per condition of a group (all groups have as many)."""

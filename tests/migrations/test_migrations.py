@@ -43,6 +43,9 @@ TABLES = {
     "page_events",
     "audit_events",
     "worker_heartbeats",
+    "study_assistants",
+    "interview_answers",
+    "submission_tags",
 }
 
 

@@ -1,5 +1,7 @@
 """Roles over every researcher route: each route an assistant may not use answers 403 and
-changes nothing, whatever it is sent; researchers and administrators reach them all."""
+changes nothing, whatever it is sent; an assistant assigned to the study reaches its monitor,
+participant pages and session controls, and nothing else; researchers and administrators
+reach them all."""
 
 from __future__ import annotations
 
@@ -15,7 +17,8 @@ from sqlalchemy.orm import Session
 
 from app.core.db import make_session_factory
 from app.editor.service import start_editing
-from app.models import AuditEvent, Participant, Role, StudySession, StudyVersion
+from app.models import AuditEvent, Participant, Researcher, Role, StudySession, StudyVersion
+from app.researchers.service import assign_studies
 from tests.fixtures.runs import make_run
 from tests.fixtures.web import enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
@@ -27,6 +30,13 @@ OPEN_TO_ASSISTANTS = {
     ("POST", "/researcher/logout"),
     ("GET", "/researcher"),
 }
+ASSIGNED_ASSISTANTS = {
+    ("GET", "/researcher/studies/{slug}/monitor"),
+    ("GET", "/researcher/studies/{slug}/monitor.json"),
+    ("GET", "/researcher/studies/{slug}/participants/{number}"),
+    ("POST", "/researcher/studies/{slug}/participants/{number}/sessions/{session_number}/{action}"),
+}
+"""What an assistant assigned to the study may use besides OPEN_TO_ASSISTANTS."""
 FORM = {"reason": "a reason", "minutes": "5", "count": "2", "format": "sheet", "study": "slug = 'x'"}
 
 
@@ -83,7 +93,7 @@ def values(db: Session) -> dict[str, str]:
     session = db.scalars(select(StudySession).where(StudySession.participant_id == enrolled.id)).first()
     assert session is not None
     start_editing(session)
-    run = make_run(session_id=session.id)
+    run = make_run(session_id=session.id, result={"replay": {"domain": "pursuit-v1", "frames": []}})
     db.add(run)
     db.commit()
     return {
@@ -114,6 +124,34 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
             answer = assistant.client.post(url, data=form, follow_redirects=False)
         assert answer.status_code == 403, (method, path, answer.status_code)
         assert state(db) == before, (method, path)
+
+
+def test_an_assigned_assistant_reaches_the_monitor_and_controls_of_their_study_and_nothing_else(
+    app: FastAPI, db: Session, values: dict[str, str]
+) -> None:
+    routes = researcher_routes(app)
+    assert set(routes) >= ASSIGNED_ASSISTANTS
+    assistant = new_researcher(app, db, Role.ASSISTANT)
+    account = db.scalars(select(Researcher).where(Researcher.username == "assistant")).one()
+    assign_studies(db, account, {"demo"}, "cli")
+    db.commit()
+    for method, path in routes:
+        if (method, path) in OPEN_TO_ASSISTANTS:
+            continue
+        before = state(db)
+        url = filled(path, values)
+        if method == "GET":
+            answer = assistant.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
+        else:
+            form = {"csrf_token": assistant.csrf, **FORM}
+            answer = assistant.client.post(url, data=form, follow_redirects=False)
+        if (method, path) in ASSIGNED_ASSISTANTS:
+            assert answer.status_code in (200, 303), (method, path, answer.status_code)
+        else:
+            assert answer.status_code == 403, (method, path, answer.status_code)
+            assert state(db) == before, (method, path)
+    paused = filled("/researcher/studies/{slug}/participants/{number}/sessions/1/pause", values)
+    assert state(db)[-1] == 1, f"the assigned assistant's pause ({paused}) took effect"
 
 
 def test_researchers_reach_every_page_but_the_accounts_which_are_the_administrators(

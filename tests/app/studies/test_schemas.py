@@ -388,7 +388,7 @@ def test_unknown_fields_list_the_allowed_ones_and_suggest_a_near_one() -> None:
         "sessions.spacing_day: unknown field; did you mean 'spacing_days'?; "
         "allowed here: 'time_limit_minutes', 'spacing_days', 'order'",
         "colour: unknown field; allowed here: 'slug', 'title', 'description', 'consent', "
-        "'demographics', 'sessions', 'groups', 'procedures', 'tlx', 'likert', 'debrief'",
+        "'demographics', 'sessions', 'groups', 'procedures', 'tlx', 'likert', 'debrief', 'interview'",
     ]
 
 
@@ -466,7 +466,7 @@ def test_session_plan_ranges() -> None:
     ) == [
         "sessions.time_limit_minutes: must be 1 to 600 minutes, or 0 for no time limit (not 601)",
         "sessions.spacing_days: must be 0 or more days (not -1)",
-        "sessions.order: must be 'permutations' or 'latin_square', not the text 'latin'",
+        "sessions.order: must be 'permutations', 'latin_square' or 'chosen', not the text 'latin'",
     ]
 
 

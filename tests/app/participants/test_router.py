@@ -26,6 +26,7 @@ from app.models import (
     SessionStatus,
     StudySession,
 )
+from app.researchers.service import assign_studies
 from tests.fixtures.runs import make_batch, make_run
 from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
@@ -93,9 +94,9 @@ def test_pause_resume_and_extend_move_the_clock_with_their_reasons(
     ("action", "fields", "message"),
     [
         ("pause", {"reason": "  "}, "Give a reason"),
-        ("extend", {"minutes": "lots", "reason": "x"}, "Extend by a number of minutes"),
+        ("extend", {"minutes": "lots", "reason": "x"}, "Give a number of minutes"),
         ("extend", {"minutes": "601", "reason": "x"}, "at most 600 minutes"),
-        ("extend", {"minutes": "nan", "reason": "x"}, "Extend by a number of minutes"),
+        ("extend", {"minutes": "nan", "reason": "x"}, "Give a number of minutes"),
         ("submit", {"reason": ""}, "Give a reason"),
     ],
 )
@@ -129,8 +130,12 @@ def test_submit_now_submits_the_last_saved_code_and_moves_the_participant_on(
     assert session.submission is not None
     assert participant.page != "editor"
     ((action, actor, reason),) = audit_rows(db)
-    assert (action, reason) == ("auto_submit", "the participant had to leave")
+    assert (action, reason) == ("submit", "the participant had to leave")
     assert actor.startswith("researcher:")
+    detail = db.scalars(select(AuditEvent.detail)).one()
+    assert detail["before"]["status"] == "editing" and detail["before"]["submission_sha256"] is None
+    assert detail["after"]["status"] == "submitted" and detail["after"]["page"] == participant.page
+    assert detail["after"]["submission_sha256"] == session.submission.sha256
     again = control(bot, participant, "submit", reason="twice")
     assert again.status_code == 409 and "nothing to submit" in again.text
 
@@ -149,18 +154,51 @@ def test_the_page_and_controls_stay_within_their_study_and_know_their_actions(
     assert audit_rows(db) == []
 
 
-def test_an_assistant_sees_no_participant_page_and_changes_no_clock(
+def test_an_assistant_not_assigned_to_the_study_sees_nothing_of_it_and_changes_no_clock(
     app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
 ) -> None:
     participant, session = editing
     assistant = new_researcher(app, db, Role.ASSISTANT)
     assert assistant.open(f"/researcher/studies/demo/participants/{participant.id}").status_code == 403
+    assert assistant.open("/researcher/studies/demo/monitor").status_code == 403
     base = f"/researcher/studies/demo/participants/{participant.id}/sessions/1"
     for action in ("pause", "extend", "submit"):
         assert assistant.submit(f"{base}/{action}", {"reason": "x", "minutes": "5"}).status_code == 403
     db.expire_all()
     assert session.status == SessionStatus.EDITING and session.paused_at is None
     assert audit_rows(db) == []
+
+
+def assign(db: Session, username: str, slug: str) -> None:
+    """Assign the assistant the study, as an administrator would on the accounts page."""
+    account = db.scalars(select(Researcher).where(Researcher.username == username)).one()
+    assign_studies(db, account, {slug}, "cli")
+    db.commit()
+
+
+def test_an_assigned_assistant_controls_the_clock_but_sees_no_code_and_no_answers(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    run = make_run(session_id=session.id, status=RunStatus.SUCCEEDED.value, source="SECRET_CODE = 1\n")
+    db.add(run)
+    db.commit()
+    assistant = new_researcher(app, db, Role.ASSISTANT)
+    assign(db, "assistant", "demo")
+    page = assistant.open(f"/researcher/studies/demo/participants/{participant.id}")
+    assert page.status_code == 200 and "Pause the clock" in page.text
+    assert "/runs/" not in page.text and "/history" not in page.text and "Delete their data" not in page.text
+    assert "1 test run; the latest succeeded" in page.text
+    assert assistant.open("/researcher/studies/demo/monitor").status_code == 200
+    control(assistant, participant, "pause", reason="fire alarm")
+    db.expire_all()
+    assert session.paused_at is not None
+    base = f"/researcher/studies/demo/participants/{participant.id}"
+    assert assistant.open(f"{base}/runs/{run.id}").status_code == 403
+    assert assistant.open(f"{base}/sessions/1/history").status_code == 403
+    assert assistant.open("/researcher/studies/demo").status_code == 403
+    assert assistant.open("/researcher/studies/exp1-soccer/monitor").status_code == 403
+    assert [row[0] for row in audit_rows(db)] == ["assistant_assigned", "pause"]
 
 
 def save(db: Session, session: StudySession, seq: int, source: str, reason: str = "autosave") -> int:

@@ -1,0 +1,1 @@
+"""What researchers add about experts' work: interview answers, tags on submissions, development time."""

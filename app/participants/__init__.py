@@ -1,0 +1,1 @@
+"""A participant as researchers see them: their sessions, history, runs, record, and deletion on request."""
