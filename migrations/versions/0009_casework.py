@@ -55,7 +55,10 @@ def upgrade() -> None:
             ondelete="CASCADE",
         ),
         sa.ForeignKeyConstraint(
-            ["study_id"], ["studies.id"], name=op.f("fk_study_assistants_study_id_studies"), ondelete="CASCADE"
+            ["study_id"],
+            ["studies.id"],
+            name=op.f("fk_study_assistants_study_id_studies"),
+            ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("researcher_id", "study_id", name=op.f("pk_study_assistants")),
     )
