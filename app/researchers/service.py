@@ -127,9 +127,7 @@ def assignments(db: Session) -> dict[int, set[str]]:
 def assign_studies(db: Session, assistant: Researcher, slugs: set[str], actor: str) -> None:
     """Assign the assistant exactly these studies (audited, before and after)."""
     if assistant.role != Role.ASSISTANT:
-        raise ValueError(
-            f"{assistant.username} is a {assistant.role}: only assistants are assigned to studies."
-        )
+        raise ValueError(f"{assistant.username} is a {assistant.role}: only assistants are assigned studies.")
     studies = {study.slug: study for study in db.scalars(select(Study))}
     unknown = sorted(slugs - set(studies))
     if unknown:

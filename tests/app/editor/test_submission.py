@@ -60,3 +60,36 @@ def test_a_submission_moves_the_participant_on_once(db: Session) -> None:
     assert participant.session_number == 2
     assert not submit_session(db, participant, study, session, automatic=True), "submitted once"
     assert (participant.page, participant.session_number) == (Page.WAIT, 2)
+
+
+@pytest.mark.parametrize("group_key", ["soccer", "pursuit"])
+def test_a_qrs_session_after_qr_and_qs_starts_from_the_participants_own_two(
+    db: Session, group_key: str
+) -> None:
+    version = load_bundled(db, "exp3-experts")
+    participant = next(
+        e.participant for e in enrol_committed(db, version, 12) if e.participant.group_key == group_key
+    )
+    sessions = db.scalars(
+        select(StudySession)
+        .where(StudySession.participant_id == participant.id)
+        .order_by(StudySession.number)
+    ).all()
+    group = study_of(version).group(group_key)
+    domain = sessions[0].domain
+    for session, condition in zip(sessions, ("QR", "QS", "QRS"), strict=True):
+        session.condition = condition
+    shaping = service.template_source(domain, "QR", False).replace("return 0.0", "return 0.25", 1)
+    similar = service.template_source(domain, "QS", False)
+    for session, source in ((sessions[0], shaping), (sessions[1], similar)):
+        db.add(Submission(session_id=session.id, source=source, sha256=text_sha256(source)))
+    db.flush()
+    start = service.starting_source(db, sessions[2], group)
+    assert shaping.rstrip() in start and similar.rstrip() in start
+    assert start.index(shaping.rstrip()) < start.index(similar.rstrip())
+    assert service.static_check(start, "QRS", False) is None, "the two together are a valid QRS file"
+    other = enrol_committed(db, version)[0].participant
+    strangers = db.scalars(select(StudySession).where(StudySession.participant_id == other.id)).all()
+    strangers[-1].condition = "QRS"
+    own = service.starting_source(db, strangers[-1], study_of(version).group(other.group_key))
+    assert own == service.template_source(strangers[-1].domain, "QRS", False), "without their own QR and QS"

@@ -284,3 +284,22 @@ def test_a_runs_page_shows_its_code_with_the_error_line_marked_and_its_curve(
     assert curve is not None and json.loads(curve.group(1))["games"] == [100, 200, 300]
     other = enrol_committed(db, load_bundled(db, "demo"))[0].participant
     assert bot.open(f"/researcher/studies/demo/participants/{other.id}/runs/{run.id}").status_code == 404
+
+
+def test_a_runs_page_plays_the_test_game_of_its_trained_agent_when_it_has_one(
+    app: FastAPI, db: Session, editing: tuple[Participant, StudySession]
+) -> None:
+    participant, session = editing
+    game = {"domain": "pursuit-v1", "frames": [{"p": [1, 2]}], "outcome": "caught", "moves": 1}
+    played = make_run(session_id=session.id, status=RunStatus.SUCCEEDED.value, result={"replay": game})
+    failed = make_run(session_id=session.id, status=RunStatus.FAILED.value)
+    db.add_all([played, failed])
+    db.commit()
+    bot = new_researcher(app, db)
+    base = f"/researcher/studies/demo/participants/{participant.id}/runs"
+    page = bot.open(f"{base}/{played.id}")
+    assert f'data-url="{base}/{played.id}/replay"' in page.text and "/static/js/replay.js" in page.text
+    assert bot.client.get(f"{base}/{played.id}/replay").json() == game
+    assert 'id="run-replay"' not in bot.open(f"{base}/{failed.id}").text
+    missing = bot.client.get(f"{base}/{failed.id}/replay")
+    assert missing.status_code == 404 and "no game to watch" in missing.text

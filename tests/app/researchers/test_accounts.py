@@ -13,7 +13,7 @@ from sqlalchemy.orm import Session
 from app.core.db import make_session_factory
 from app.models import AuditEvent, Researcher, Role
 from app.researchers.service import create_researcher
-from tests.fixtures.web import make_app, signed_in_researcher, web_settings
+from tests.fixtures.web import load_bundled, make_app, signed_in_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -90,3 +90,40 @@ def test_only_administrators_manage_accounts(app: FastAPI, db: Session) -> None:
     db.expire_all()
     assert db.scalars(select(Researcher.username)).all() == ["ada"]
     assert db.scalars(select(Researcher.role)).all() == ["researcher"]
+
+
+def test_an_administrator_assigns_an_assistant_studies_whose_monitor_they_then_see(
+    app: FastAPI, db: Session
+) -> None:
+    for slug in ("demo", "exp1-soccer"):
+        load_bundled(db, slug)
+    create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
+    assistant = create_researcher(db, "grace", "another long one", Role.ASSISTANT)
+    create_researcher(db, "ada", "yet another long one", Role.RESEARCHER)
+    db.commit()
+    grace = signed_in_researcher(app, "grace", "another long one")
+    assert grace.open("/researcher/studies/demo/monitor").status_code == 403
+    assert "Live monitor" not in grace.open("/researcher").text, "no study is theirs yet"
+    admin = signed_in_researcher(app, "root")
+    page = admin.open("/researcher/accounts")
+    assert 'name="study-demo"' in page.text and 'name="study-exp1-soccer"' in page.text
+    admin.submit(f"/researcher/accounts/{assistant.id}/studies", {"study-demo": "on"})
+    assert "Saved: grace" in admin.page.text  # type: ignore[union-attr]
+    assert grace.open("/researcher/studies/demo/monitor").status_code == 200
+    assert grace.open("/researcher/studies/exp1-soccer/monitor").status_code == 403
+    overview = grace.open("/researcher").text
+    assert "/researcher/studies/demo/monitor" in overview and "exp1-soccer" not in overview
+    ada = db.scalars(select(Researcher).where(Researcher.username == "ada")).one()
+    refused = admin.submit(f"/researcher/accounts/{ada.id}/studies", {"study-demo": "on"})
+    assert refused.status_code == 400 and "only assistants are assigned studies" in refused.text
+    unknown = admin.submit(f"/researcher/accounts/{assistant.id}/studies", {"study-nope": "on"})
+    assert unknown.status_code == 400 and "No study &#39;nope&#39;" in unknown.text
+    admin.submit(f"/researcher/accounts/{assistant.id}/studies", {})
+    assert grace.open("/researcher/studies/demo/monitor").status_code == 403, "unassigned again"
+    details = [
+        e.detail for e in db.scalars(select(AuditEvent).where(AuditEvent.action == "assistant_assigned"))
+    ]
+    assert details == [
+        {"username": "grace", "before": [], "after": ["demo"]},
+        {"username": "grace", "before": ["demo"], "after": []},
+    ]
