@@ -1,7 +1,9 @@
 """A researcher in headless Chromium: sign in, load a study file picked from disk, see its
 version, enrol participants as slips, withdraw one, compare two versions, and one of the
-slips' links opens the study; pause, resume and submit a participant's open session; and the
-live monitor shows a run started in a participant's browser (how soon is recorded)."""
+slips' links opens the study; pause, resume, submit and reopen a participant's session; the
+live monitor shows a run started in a participant's browser (how soon is recorded), and the
+run's page plays its trained agent's game; an expert's record (their own order, tags, the
+interview, the export, deletion on request); an administrator assigns an assistant a study."""
 
 from __future__ import annotations
 
@@ -152,6 +154,16 @@ def test_a_researcher_pauses_and_submits_a_participants_session(
     participant.reload()
     participant.wait_for_url("**/s/tlx")
 
+    # The deadline took the code too early (say): reopen the session for ten more minutes.
+    page.fill("#session-1 input[aria-label='Minutes on the reopened clock']", "10")
+    page.fill("#session-1 input[aria-label='Reason to reopen']", "submitted by mistake")
+    page.click("text=Reopen the session")
+    page.wait_for_selector("text=open in the editor again")
+    assert "editing" in page.text_content("#session-1 .session-status")
+    participant.reload()
+    participant.wait_for_url("**/s/editor")
+    participant.wait_for_selector(".CodeMirror")
+
 
 def test_the_monitor_shows_a_run_started_in_a_participants_browser(
     platform: tuple[Cluster, Server], browser: object, record_property: object
@@ -189,3 +201,108 @@ def test_the_monitor_shows_a_run_started_in_a_participants_browser(
     page.click(".runs a")
     page.wait_for_selector("#run-plot .main-svg")
     assert page.locator("#run-code .code-line").count() > 3
+    if "succeeded" in page.text_content("#run-status"):
+        page.wait_for_selector("#run-replay canvas")
+        take_screenshot(page, "researcher-run.png")
+
+
+def test_an_experts_record_order_tags_interview_export_and_deletion(
+    platform: tuple[Cluster, Server], browser: Any
+) -> None:
+    group, server = platform
+    with group.sessions() as db:
+        create_researcher(db, "ada", "a long password", Role.RESEARCHER)
+        enrolled = enrol_committed(db, load_bundled(db, "exp3-experts"))[0]
+        number, pseudonym = enrolled.participant.id, enrolled.participant.pseudonym
+    expert = browser.new_page()
+    expert.set_default_timeout(30_000)
+    expert.goto(f"{server.url}/join/{enrolled.token}")
+    expert.check("#agree")
+    expert.click("main button[type=submit]")
+    expert.wait_for_url("**/s/demographics")
+    expert.click("main button[type=submit]")
+    expert.wait_for_url("**/s/order")
+    expert.select_option("#session_1", "QS")
+    expert.select_option("#session_2", "QS")
+    expert.click("main button[type=submit]")
+    expert.wait_for_selector("text=is chosen twice")
+    expert.select_option("#session_1", "QS")
+    expert.select_option("#session_2", "QR")
+    expert.select_option("#session_3", "QA")
+    expert.click("main button[type=submit]")
+    expert.wait_for_url("**/s/tutorial")
+    assert "Similarities" in expert.text_content("main")
+    expert.click("#start-session")
+    expert.wait_for_url("**/s/editor")
+    expert.wait_for_selector(".CodeMirror")
+
+    page = researcher_page(browser, server)
+    base = f"{server.url}/researcher/studies/exp3-experts/participants/{number}"
+    page.goto(base)
+    assert "QS" in page.text_content("#session-1 h2")
+    page.fill("#session-1 input[aria-label='Reason to submit now']", "the expert said they were done")
+    page.click("text=Submit the last saved code now")
+    page.wait_for_selector("#done")
+    page.fill("#session-1 input[aria-label='Tag for session 1']", "symmetry")
+    page.fill("#session-1 input[aria-label='Note on the tag']", "mirrors the board")
+    page.click("#tags-1 button:text('Tag')")
+    page.wait_for_selector("#tags-1 .tag")
+    assert page.text_content("#tags-1 .tag") == "symmetry"
+    assert "min</strong> active" in page.inner_html("#session-1")
+    page.fill("#interview-effort", "Most for the similarities.")
+    page.click("text=Save the answers")
+    page.wait_for_selector("text=The interview answers are saved.")
+    assert page.input_value("#interview-effort") == "Most for the similarities."
+    take_screenshot(page, "researcher-expert.png")
+    exported = page.request.get(f"{server.url}/researcher/studies/exp3-experts/submissions.csv")
+    assert exported.ok
+    (line,) = [row for row in exported.text().splitlines() if row.startswith(f"{pseudonym},")]
+    assert ",1," in line and line.endswith(",symmetry,False"), line
+
+    page.fill("input[aria-label='Reason to delete']", "asked in person, 2026-12-22")
+    page.fill(f"input[aria-label='Type {pseudonym} to confirm']", pseudonym)
+    page.click("text=Delete their data")
+    page.wait_for_selector("#deleted")
+    assert page.locator("#session-1").count() == 0
+    expert.reload()
+    expert.wait_for_url("**/join**")
+
+
+def test_an_administrator_assigns_an_assistant_the_monitor_of_a_study(
+    platform: tuple[Cluster, Server], browser: Any
+) -> None:
+    group, server = platform
+    with group.sessions() as db:
+        create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
+        create_researcher(db, "grace", "another long password", Role.ASSISTANT)
+        enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
+        load_bundled(db, "exp1-soccer")
+        db.commit()
+    admin = browser.new_page()
+    admin.set_default_timeout(30_000)
+    admin.goto(f"{server.url}/researcher/login")
+    admin.fill("#username", "root")
+    admin.fill("#password", "a long password")
+    admin.click("main button[type=submit]")
+    admin.wait_for_url("**/researcher")
+    admin.click("text=Accounts")
+    admin.check("#account-grace input[name=study-demo]")
+    admin.click("#account-grace button:text('Assign')")
+    admin.wait_for_selector("text=Saved: grace")
+    assert admin.is_checked("#account-grace input[name=study-demo]")
+    take_screenshot(admin, "researcher-accounts.png")
+
+    assistant = browser.new_page()
+    assistant.set_default_timeout(30_000)
+    assistant.goto(f"{server.url}/researcher/login")
+    assistant.fill("#username", "grace")
+    assistant.fill("#password", "another long password")
+    assistant.click("main button[type=submit]")
+    assistant.wait_for_url("**/researcher")
+    assert "exp1-soccer" not in assistant.text_content("main")
+    assistant.click("text=Live monitor")
+    assistant.wait_for_url("**/researcher/studies/demo/monitor")
+    assistant.wait_for_selector(f"#{enrolled.participant.pseudonym}")
+    assistant.click(f"#{enrolled.participant.pseudonym} a")
+    assistant.wait_for_url(f"**/participants/{enrolled.participant.id}")
+    assert "Delete their data" not in assistant.text_content("main")
