@@ -164,6 +164,31 @@ def test_a_researcher_pauses_and_submits_a_participants_session(
     participant.wait_for_url("**/s/editor")
     participant.wait_for_selector(".CodeMirror")
 
+    # Two saved versions, then their history: compared, and stepped through.
+    for idea in ("# first idea", "# second idea"):
+        participant.click(".CodeMirror")
+        participant.keyboard.press("Control+End")
+        participant.keyboard.type(f"\n{idea}\n")
+        participant.wait_for_function(
+            f"() => /Saved/.test(document.getElementById('save-state').textContent)"
+            f" && document.querySelector('.CodeMirror').CodeMirror.getValue().includes('{idea}')"
+        )
+        participant.wait_for_timeout(2500)  # the autosave after typing
+    page.reload()
+    page.click("#session-1 a:text('saved version')")
+    page.wait_for_selector("#player")
+    assert "+# second idea" in page.text_content("main")
+    take_screenshot(page, "researcher-history.png")
+
+    # The audit log: every control above, one row each, the chain whole.
+    page.goto(f"{server.url}/researcher/audit")
+    page.select_option("#filter-action", "reopen")
+    page.click("text=Show")
+    page.wait_for_selector("#audit tbody tr")
+    assert page.locator("#audit tbody tr").count() == 1
+    assert "submitted by mistake" in page.text_content("#audit tbody")
+    assert "The chain holds" in page.text_content("#chain")
+
 
 def test_the_monitor_shows_a_run_started_in_a_participants_browser(
     platform: tuple[Cluster, Server], browser: object, record_property: object
