@@ -36,10 +36,12 @@ STATUSES = (
     "consented",
     "editing",
     "answering",
+    "timed out",
     "waiting",
     "completed",
     "withdrawn",
     "excluded",
+    "deleted",
 )
 """What the monitor says of a participant (with the session's number where one applies)."""
 SPARK_POINTS = 40
@@ -82,6 +84,8 @@ class MonitorRow:
 def status_of(participant: Participant, session: StudySession | None) -> str:
     """The participant's state in words the researcher filters by."""
     page = participant.page
+    if participant.deleted_at is not None:
+        return "deleted"
     if participant.withdrawn_at is not None or page == Page.WITHDRAWN:
         return "withdrawn"
     if participant.excluded_at is not None:
@@ -95,7 +99,8 @@ def status_of(participant: Participant, session: StudySession | None) -> str:
     if page == Page.EDITOR and session is not None and session.status == SessionStatus.EDITING:
         return "editing"
     if page in (Page.TLX, Page.LIKERT):
-        return "answering"
+        # Submitted by the deadline (or a researcher's submit now), not by the participant.
+        return "timed out" if session is not None and session.auto_submitted else "answering"
     return "waiting"
 
 

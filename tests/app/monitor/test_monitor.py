@@ -16,6 +16,7 @@ from app.core.db import make_session_factory, utcnow
 from app.editor.service import start_editing
 from app.models import Participant, RunStatus, StudySession
 from app.monitor.service import SPARK_POINTS, thinned
+from app.participants.service import delete_on_request
 from app.participation.service import withdraw
 from tests.fixtures.runs import make_batch, make_run, worker_beating
 from tests.fixtures.web import enrol_committed, load_bundled, make_app, new_researcher, web_settings
@@ -37,8 +38,18 @@ def first_session(db: Session, participant: Participant) -> StudySession:
 @pytest.fixture
 def room(db: Session) -> dict[str, Participant]:
     """Demo participants in each state the monitor tells apart."""
-    people = [e.participant for e in enrol_committed(db, load_bundled(db, "demo"), 7)]
-    names = ["new", "consented", "editing", "paused", "answering", "done", "withdrawn"]
+    people = [e.participant for e in enrol_committed(db, load_bundled(db, "demo"), 9)]
+    names = [
+        "new",
+        "consented",
+        "editing",
+        "paused",
+        "answering",
+        "timed out",
+        "done",
+        "withdrawn",
+        "deleted",
+    ]
     room = dict(zip(names, people, strict=True))
     room["consented"].page = "tutorial"
     for name in ("editing", "paused"):
@@ -46,8 +57,11 @@ def room(db: Session) -> dict[str, Participant]:
         room[name].page = "editor"
     first_session(db, room["paused"]).paused_at = utcnow()
     room["answering"].page = "tlx"
+    room["timed out"].page = "tlx"
+    first_session(db, room["timed out"]).auto_submitted = True
     room["done"].page = "done"
     withdraw(db, room["withdrawn"], "test", "asked to stop")
+    delete_on_request(db, room["deleted"], "test", "asked to delete")
     session = first_session(db, room["editing"])
     run = make_run(session_id=session.id, status=RunStatus.FAILED.value, error_kind="value")
     run.batches = [make_batch(index=i) for i in range(100)]
@@ -76,8 +90,10 @@ def test_each_participant_has_the_status_that_what_happened_says(
         "editing": "editing",
         "paused": "editing",
         "answering": "answering",
+        "timed out": "timed out",
         "done": "completed",
         "withdrawn": "withdrawn",
+        "deleted": "deleted",
     }
     editing, paused = rows[room["editing"].pseudonym], rows[room["paused"].pseudonym]
     assert 0 < editing["remaining_seconds"] <= 600 and not editing["paused"]
@@ -99,7 +115,7 @@ def test_the_filter_pages_and_refusals(app: FastAPI, db: Session, room: dict[str
     assert page.status_code == 200 and 'id="monitor-data"' in page.text
     enrol_committed(db, load_bundled(db, "demo"), 100)
     second = bot.client.get("/researcher/studies/demo/monitor.json", params={"page": 2}).json()
-    assert (second["total"], second["pages"], len(second["rows"])) == (107, 2, 7)
+    assert (second["total"], second["pages"], len(second["rows"])) == (109, 2, 9)
 
 
 def test_the_latest_runs_curve_is_thinned_for_its_sparkline(
