@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
 from app.core.security import code_digest, code_of_token, new_token, token_sha256
+from app.core.timestamps import iso_utc
 from app.editor import service as editor
 from app.models import (
     AuditEvent,
@@ -336,16 +337,31 @@ def exclude(db: Session, participant: Participant, actor: str, reason: str) -> N
         raise ValueError("Give the reason for the exclusion; it goes into the audit log.")
     if participant.excluded_at is not None:
         return
+    before = standing(participant)
     participant.excluded_at = utcnow()
     participant.excluded_reason = reason.strip()[:1000]
-    audit_participant(db, participant, actor, "exclude", participant.excluded_reason)
+    detail = {"before": before, "after": standing(participant)}
+    audit_participant(db, participant, actor, "exclude", participant.excluded_reason, detail)
 
 
 def withdraw(db: Session, participant: Participant, actor: str, reason: str | None = None) -> None:
     """Withdraw the participant; their place in the balancing is given to the next enrolled."""
+    before = standing(participant)
     participant.withdrawn_at = utcnow()
     _move(participant, Page.WITHDRAWN)
-    audit_participant(db, participant, actor, "withdraw", reason)
+    audit_participant(
+        db, participant, actor, "withdraw", reason, {"before": before, "after": standing(participant)}
+    )
+
+
+def standing(participant: Participant) -> dict[str, Any]:
+    """What withdrawing or excluding a participant changes, as the audit log records it."""
+    return {
+        "page": participant.page,
+        "session_number": participant.session_number,
+        "withdrawn_at": iso_utc(participant.withdrawn_at),
+        "excluded_at": iso_utc(participant.excluded_at),
+    }
 
 
 def audit_participant(

@@ -284,6 +284,11 @@ def test_an_experts_record_order_tags_interview_export_and_deletion(
     (line,) = [row for row in exported.text().splitlines() if row.startswith(f"{pseudonym},")]
     assert ",1," in line and line.endswith(",symmetry,False"), line
 
+    page.fill(f"input[aria-label='Reason to exclude {pseudonym}']", "not an RL expert after all")
+    page.click("text=Exclude from the analysis")
+    page.wait_for_selector("#excluded")
+    assert "not an RL expert after all" in page.text_content("#excluded")
+
     page.fill("input[aria-label='Reason to delete']", "asked in person, 2026-12-22")
     page.fill(f"input[aria-label='Type {pseudonym} to confirm']", pseudonym)
     page.click("text=Delete their data")
@@ -299,7 +304,6 @@ def test_an_administrator_assigns_an_assistant_the_monitor_of_a_study(
     group, server = platform
     with group.sessions() as db:
         create_researcher(db, "root", "a long password", Role.ADMINISTRATOR)
-        create_researcher(db, "grace", "another long password", Role.ASSISTANT)
         enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
         load_bundled(db, "exp1-soccer")
         db.commit()
@@ -311,6 +315,12 @@ def test_an_administrator_assigns_an_assistant_the_monitor_of_a_study(
     admin.click("main button[type=submit]")
     admin.wait_for_url("**/researcher")
     admin.click("text=Accounts")
+    admin.fill("#new-username", "grace")
+    admin.select_option("#new-role", "assistant")
+    admin.fill("#new-password", "another long password")
+    admin.click("text=Add the account")
+    admin.wait_for_selector("#account-grace")
+    assert admin.text_content("#account-grace .role") == "assistant"
     admin.check("#account-grace input[name=study-demo]")
     admin.click("#account-grace button:text('Assign')")
     admin.wait_for_selector("text=Saved: grace")

@@ -249,6 +249,8 @@ def test_an_exclusion_needs_a_reason_is_audited_and_the_study_goes_on(
     assert participant.excluded_at is not None and participant.page == "editor"
     assert session.status == SessionStatus.EDITING
     assert audit_rows(db)[-1][0::2] == ("exclude", "did not follow the instructions")
+    detail = db.scalars(select(AuditEvent.detail).where(AuditEvent.action == "exclude")).one()
+    assert detail["before"]["excluded_at"] is None and detail["after"]["excluded_at"] is not None
     found = bot.client.get("/researcher/studies/demo/monitor.json", params={"status": "excluded"})
     rows = found.json()["rows"]
     assert [row["pseudonym"] for row in rows] == [participant.pseudonym]

@@ -177,6 +177,9 @@ def test_a_withdrawal_needs_a_reason_names_the_researcher_and_stays_in_its_study
     event = db.scalars(select(AuditEvent).where(AuditEvent.action == "withdraw")).one()
     assert (event.participant_id, event.reason) == (first.id, "asked to stop")
     assert event.actor.startswith("researcher:")
+    assert event.detail is not None and event.detail["before"]["page"] == "consent"
+    assert event.detail["before"]["withdrawn_at"] is None
+    assert event.detail["after"]["page"] == "withdrawn" and event.detail["after"]["withdrawn_at"]
 
 
 def test_participants_come_a_hundred_to_a_page(app: FastAPI, db: Session) -> None:
