@@ -44,13 +44,24 @@ def test_the_order_chosen_plans_the_sessions(app: FastAPI, db: Session) -> None:
     offered = bot.order_offered()
     assert sorted(offered.values()) == ["QA", "QR", "QS"]
     assert list(offered.values()) == conditions_of(db, participant), "the balanced order is offered"
-    bot.submit("/s/order", {"session_1": "QS", "session_2": "QA", "session_3": "QR"})
+    offered_order = list(offered.values())
+    mine = offered_order[1:] + offered_order[:1]  # another order than the one offered
+    bot.submit("/s/order", {f"session_{n}": condition for n, condition in enumerate(mine, 1)})
     assert bot.path == "/s/tutorial"
-    assert conditions_of(db, participant) == ["QS", "QA", "QR"]
-    assert db.get_one(Participant, participant.id).condition_order == ["QS", "QA", "QR"]
+    assert conditions_of(db, participant) == mine
+    assert db.get_one(Participant, participant.id).condition_order == mine
     (event,) = db.scalars(select(AuditEvent).where(AuditEvent.action == "choose_order"))
-    assert event.detail == {"before": list(offered.values()), "after": ["QS", "QA", "QR"]}
-    assert "Similarities" in bot.page.text  # type: ignore[union-attr]
+    assert event.detail == {"before": offered_order, "after": mine}
+    titles = {"QA": "Abstraction", "QR": "Reward shaping", "QS": "Similarities"}
+    assert titles[mine[0]] in bot.page.text  # type: ignore[union-attr]
+
+
+def test_keeping_the_order_offered_changes_nothing(app: FastAPI, db: Session) -> None:
+    bot, participant = on_the_order_page(app, db)
+    offered = bot.order_offered()
+    bot.submit("/s/order", offered)
+    assert bot.path == "/s/tutorial" and conditions_of(db, participant) == list(offered.values())
+    assert db.scalars(select(AuditEvent).where(AuditEvent.action == "choose_order")).first() is None
 
 
 def test_a_repeated_or_unknown_condition_is_refused_with_the_choice_kept(app: FastAPI, db: Session) -> None:
