@@ -28,6 +28,7 @@ from app.core.security import secret_key
 from app.core.templating import render, templates
 from app.deps import NotSignedIn
 from app.editor.router import router as editor_router
+from app.evaluations.router import router as evaluations_router
 from app.monitor.router import router as monitor_router
 from app.participants.router import router as participants_router
 from app.participation.router import router as participation_router
@@ -93,6 +94,7 @@ def create_app(
         # Before the session controls: its fixed paths (…/sessions/{n}/tags) win over {action}.
         participants_router,
         sessions_router,
+        evaluations_router,
         audit_router,
     )
     for router in routers:

@@ -1,4 +1,5 @@
-"""The platform's commands: serve, study files, participants and researcher accounts."""
+"""The platform's commands: serve, study files, participants, researcher accounts, session clocks
+and a study's evaluations."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.core.config import get_settings
 from app.core.db import make_engine, make_session_factory, upgrade
 from app.core.errors import Conflict
+from app.evaluations.cli import evaluate
 from app.models import Role
 from app.serve import Welcome
 from app.studies.schemas import StudyFileError, load_study_file
@@ -212,4 +214,4 @@ def session_extend(participant: str, minutes: float, reason: str) -> None:
     change_clock(participant, "extend", reason, minutes)
 
 
-COMMANDS = (serve, study, participants, researcher, session_clock)
+COMMANDS = (serve, study, participants, researcher, session_clock, evaluate)

@@ -77,7 +77,17 @@ class Evaluation(Base):
     submission_id: Mapped[int | None] = mapped_column(
         ForeignKey("submissions.id", ondelete="SET NULL"), index=True
     )
-    """The submission evaluated, if any (a reference agent has none)."""
+    """The submission evaluated, if any (a reference agent has none, nor a QRS built from two)."""
+    study_id: Mapped[int | None] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"), index=True)
+    """The study whose final evaluation this is (None: an evaluation on its own)."""
+    participant_id: Mapped[int | None] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"))
+    """Whose agent it is; None for the group's baseline."""
+    group_key: Mapped[str | None] = mapped_column(String(64))
+    agent: Mapped[str | None] = mapped_column(String(16))
+    """The agent the study's evaluation_agents name: Q (the baseline), QA, QR, QS or QRS."""
+    origin: Mapped[dict[str, Any] | None] = mapped_column(json_type())
+    """Where the code came from: the submissions and their SHA-256, and for a QRS built from QR
+    and QS, both and what the merge renamed."""
     result: Mapped[dict[str, Any] | None] = mapped_column(json_type())
     """The aggregate over the repetitions."""
     error_message: Mapped[str | None] = mapped_column(Text)

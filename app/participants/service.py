@@ -189,7 +189,11 @@ def delete_on_request(db: Session, participant: Participant, actor: str, reason:
     removed = removal_counts(db, participant)
     session_ids = select(StudySession.id).where(StudySession.participant_id == participant.id)
     submissions = select(Submission.id).where(Submission.session_id.in_(session_ids))
-    db.execute(delete(Evaluation).where(Evaluation.submission_id.in_(submissions)))
+    db.execute(
+        delete(Evaluation).where(
+            (Evaluation.submission_id.in_(submissions)) | (Evaluation.participant_id == participant.id)
+        )
+    )
     db.execute(delete(StudySession).where(StudySession.participant_id == participant.id))
     for model in (PageEvent, InterviewAnswer, Consent, Demographics):
         db.execute(delete(model).where(model.participant_id == participant.id))

@@ -51,6 +51,7 @@ ADDED_LATER: dict[tuple[str, ...], object] = {
     ("tlx", "enabled"): True,
     ("debrief",): None,
     ("interview",): None,
+    ("procedures", "verdict"): "matched_within_se",
 }
 """Fields added after studies were first stored, by place, with their defaults: a study's data leaves
 them out at their default, so that an unchanged file keeps its fingerprint, and so its version."""
@@ -337,6 +338,10 @@ class Procedures(StudyModel):
     """Agents evaluated per participant, where the group supplies them (see StudyFile.agents_to_evaluate).
 
     A study file's default: Q and every condition a group collects."""
+    verdict: Literal["matched_within_se", "strict"] = "matched_within_se"
+    """When an agent counts as beneficial against its baseline: better on average, or better
+    than or equal to it asymptotically within one standard error ("matched_within_se", the
+    paper's "outperformed or matched"); or better on either score ("strict")."""
 
     @classmethod
     def problems(cls, raw: Mapping[str, Any]) -> Iterator[Problem]:

@@ -126,11 +126,14 @@ def test_constraint_names_follow_the_convention(migrated_url: str) -> None:
             "fk_run_batches_run_id_runs",
             "fk_runs_session_id_sessions",
             "fk_evaluations_submission_id_submissions",
+            "fk_evaluations_study_id_studies",
+            "fk_evaluations_participant_id_participants",
         }
         assert uniques == {"uq_runs_evaluation_id_repetition", "uq_run_batches_run_id_repetition_index"}
         assert checks == {"ck_evaluations_status", "ck_runs_kind", "ck_runs_status"}
         assert indexes == {
             "ix_evaluations_submission_id",
+            "ix_evaluations_study_id",
             "ix_runs_status_heartbeat_at",
             "ix_runs_session_id_status",
         }

@@ -1,0 +1,172 @@
+"""A study's final evaluation on a real worker: bot participants of Experiments 1 and 2 submit the
+reference agents (and one flawed agent each); evaluating the study scores every agent exactly
+as the engine does for the same file and seed, shares one baseline per group, builds and
+scores QRS from a participant's QR and QS, gives the right verdicts, and adds nothing when
+run again."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.cli import main
+from app.core.db import PROJECT_ROOT
+from app.editor.service import start_editing
+from app.evaluations import service
+from app.models import CodeSnapshot, Evaluation, Participant, Run, StudySession
+from app.participation.service import enrol
+from app.rl.runs import RunRequest, stream
+from app.sessions.service import change_session
+from app.studies.service import load_study
+from tests.fixtures.cluster import Cluster, cluster, wait_until
+
+pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox]
+REFERENCE = PROJECT_ROOT / "study_assets" / "reference"
+STUDIES = PROJECT_ROOT / "study_assets" / "studies"
+SOCCER = {"QA": "soccer/qa_distance.py", "QS": "soccer/qs_shift_mirror.py"}
+PURSUIT = {"QA": "pursuit/qa_relative.py", "QR": "pursuit/qr_toward_prey.py", "QS": "pursuit/qs_symmetry.py"}
+# One abstract state for everything: nothing can be learned.
+FLAWED_QA = "def abstract(state):\n    return 0\n"
+# Paid for moving away from the prey.
+FLAWED_QR = (
+    "from app.rl.domains.pursuit import manhattan\n\n\n"
+    "def shaping(state, action, next_state):\n"
+    "    return 0.5 * (manhattan(next_state[2], next_state[3]) - manhattan(state[2], state[3]))\n"
+)
+
+
+@pytest.fixture
+def group(tmp_path: Path, database_url: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[Cluster]:
+    with cluster(tmp_path, database_url, None, monkeypatch) as running:
+        running.start_worker(concurrency=2)
+        yield running
+
+
+def studies(db: Session) -> None:
+    """Experiment 1 as bundled, and Experiment 2 evaluated on its participant test (one repetition
+    of the full procedure takes minutes per agent)."""
+    load_study(db, (STUDIES / "exp1-soccer.toml").read_text())
+    quick = (STUDIES / "exp2-pursuit.toml").read_text()
+    quick = quick.replace('slug = "exp2-pursuit"', 'slug = "exp2-quick"').replace(
+        'evaluation = "evaluate"', 'evaluation = "test"'
+    )
+    load_study(db, quick)
+
+
+def submit(db: Session, participant: Participant, sources: dict[str, str]) -> None:
+    """The participant saves and submits these files in their sessions of those conditions."""
+    for session in db.scalars(select(StudySession).where(StudySession.participant_id == participant.id)):
+        if session.condition not in sources:
+            continue
+        start_editing(session)
+        participant.session_number, participant.page = session.number, "editor"
+        source = sources[session.condition]
+        db.add(CodeSnapshot(session_id=session.id, seq=1, reason="autosave", source=source, sha256="d" * 64))
+        db.flush()
+        change_session(db, participant, session, "submit", "test", "the bot is done")
+
+
+def enrolled(db: Session, slug: str, count: int) -> list[Participant]:
+    from app.studies.service import latest_version
+
+    version = latest_version(db, slug)
+    assert version is not None
+    return [entry.participant for entry in enrol(db, version, count)]
+
+
+def evaluations_done(group: Cluster, slug: str) -> list[service.Row]:
+    def done() -> list[service.Row] | None:
+        with group.sessions() as db:
+            found = service.progress(db, slug)
+        finished = found.rows and all(row.evaluation.status != "running" for row in found.rows)
+        return found.rows if finished else None
+
+    return wait_until(done, 900, f"{slug}'s evaluations did not finish:\n{group.logs()}", every=1.0)
+
+
+def engine_scores(run: Run) -> tuple[float, float]:
+    """What the engine gives for the repetition's own request, in this process."""
+    records = list(stream(RunRequest.from_dict(run.request)))
+    result = records[-1]
+    assert result["type"] == "result" and not result.get("error"), result
+    return result["average"], result["asymptotic"]
+
+
+def test_a_study_is_evaluated_on_the_workers_with_shared_baselines_qrs_and_verdicts(group: Cluster) -> None:
+    reference = {name: (REFERENCE / path).read_text() for name, path in {**SOCCER, **PURSUIT}.items()}
+    with group.sessions() as db, db.begin():
+        studies(db)
+        good, bad = enrolled(db, "exp1-soccer", 2)
+        submit(db, good, {c: (REFERENCE / p).read_text() for c, p in SOCCER.items()})
+        submit(db, bad, {"QA": FLAWED_QA, "QS": (REFERENCE / SOCCER["QS"]).read_text()})
+        expert, careless = enrolled(db, "exp2-quick", 2)
+        submit(db, expert, {c: (REFERENCE / p).read_text() for c, p in PURSUIT.items()})
+        submit(db, careless, {"QR": FLAWED_QR})
+    assert reference
+    with group.sessions() as db, db.begin():
+        first = service.evaluate_study(db, "exp1-soccer", "test", repetitions=2)
+        second = service.evaluate_study(db, "exp2-quick", "test", repetitions=1)
+    assert (first.created, second.created) == (5, 6), "Q once per group, then each agent"
+    assert second.skipped == [
+        f"{careless.pseudonym} pursuit QA: no QA submission yet",
+        f"{careless.pseudonym} pursuit QS: no QS submission yet",
+        f"{careless.pseudonym} pursuit QRS: no QRS submission yet",
+    ]
+    soccer, pursuit = evaluations_done(group, "exp1-soccer"), evaluations_done(group, "exp2-quick")
+
+    with group.sessions() as db:
+        for row in soccer + pursuit:
+            assert row.evaluation.status == "succeeded", (row.evaluation.agent, row.evaluation.error_message)
+            runs = db.scalars(select(Run).where(Run.evaluation_id == row.evaluation.id)).all()
+            for run in runs:
+                assert (run.average, run.asymptotic) == engine_scores(run), (
+                    row.pseudonym,
+                    row.evaluation.agent,
+                )
+        baselines = [row for row in soccer + pursuit if row.evaluation.participant_id is None]
+        assert sorted(row.evaluation.group_key for row in baselines) == ["pursuit", "soccer"]
+        for row in soccer + pursuit:
+            if row.evaluation.participant_id is not None:
+                assert row.baseline is not None and row.baseline.agent == "Q"
+                assert row.baseline.group_key == row.evaluation.group_key
+                assert row.evaluation.seed == row.baseline.seed, "common random numbers"
+        qrs = db.scalars(select(Evaluation).where(Evaluation.agent == "QRS")).one()
+        assert (
+            qrs.participant_id == expert.id and qrs.origin and set(qrs.origin["built_from"]) == {"QR", "QS"}
+        )
+        assert "def shaping" in (qrs.source or "") and "def similar" in (qrs.source or "")
+
+    verdicts = {(row.pseudonym, row.evaluation.agent): row.verdict for row in soccer + pursuit}
+    assert verdicts[(good.pseudonym, "QS")] == "beneficial"
+    assert verdicts[(bad.pseudonym, "QA")] == "flawed"
+    assert verdicts[(expert.pseudonym, "QR")] == "beneficial"
+    assert verdicts[(careless.pseudonym, "QR")] == "flawed"
+
+    with group.sessions() as db, db.begin():
+        again = service.evaluate_study(db, "exp1-soccer", "test", repetitions=2)
+    assert (again.created, again.resumed, again.kept) == (0, 0, 5), "nothing is missing"
+
+
+def test_the_command_evaluates_waits_and_writes_one_record_per_agent(group: Cluster, tmp_path: Path) -> None:
+    with group.sessions() as db, db.begin():
+        load_study(db, (STUDIES / "exp1-soccer.toml").read_text())
+        (participant,) = enrolled(db, "exp1-soccer", 1)
+        submit(db, participant, {"QA": FLAWED_QA, "QS": (REFERENCE / SOCCER["QS"]).read_text()})
+    report = tmp_path / "report.json"
+    answer = CliRunner().invoke(
+        main, ["evaluate", "exp1-soccer", "--repetitions", "1", "--wait", "--json", str(report)]
+    )
+    assert answer.exit_code == 0, answer.output
+    records = json.loads(report.read_text())
+    assert sorted(record["condition"] for record in records) == ["QA", "QS"]
+    for record in records:
+        assert record["participant"] == participant.pseudonym and record["status"] == "succeeded"
+        assert record["baseline"]["evaluation_id"] and record["verdict"] in ("beneficial", "flawed")
+        assert record["average_stderr"] == 0.0 and "within one standard error" in record["rule"]
+    assert {r["condition"]: r["verdict"] for r in records}["QA"] == "flawed"
