@@ -62,7 +62,11 @@ def follow(sessions: object, slug: str) -> bool:
     """Print the progress whenever it changes until nothing is queued or running; True if any
     evaluation failed."""
     from app.evaluations import service
+    from app.runs.service import workers_alive
 
+    with sessions() as db:  # type: ignore[operator]
+        if not workers_alive(db, get_settings().worker_silent_after_seconds):
+            console.print("no worker is running: start one (sasslab worker, or sasslab serve) to go on")
     last = ""
     while True:
         with sessions() as db:  # type: ignore[operator]
