@@ -15,7 +15,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import delete, select
+from sqlalchemy import ColumnElement, delete, select
 from sqlalchemy.orm import Session
 
 from app.core.db import utcnow
@@ -36,6 +36,7 @@ from app.models import (
     Submission,
     SubmissionTag,
 )
+from app.participation.service import audit_participant
 from app.runs.service import updated
 from app.studies.schemas import InterviewQuestion, StudyFile
 
@@ -226,7 +227,7 @@ def save_interview(
                 utcnow(),
             )
     if changed:
-        audit(db, participant, actor, "interview", {"questions": changed})
+        audit_participant(db, participant, actor, "interview", detail={"questions": changed})
     db.flush()
     return changed
 
@@ -275,7 +276,9 @@ def add_tag(
         row = SubmissionTag(submission_id=submission.id, tag=tag, researcher_id=researcher_id)
         db.add(row)
     row.note = note.strip()[:1000] or None
-    audit(db, participant, actor, "tag", {"submission_id": submission.id, "tag": tag, "note": row.note})
+    audit_participant(
+        db, participant, actor, "tag", detail={"submission_id": submission.id, "tag": tag, "note": row.note}
+    )
     db.flush()
     return row
 
@@ -287,21 +290,10 @@ def remove_tag(db: Session, participant: Participant, submission: Submission, ta
         delete(SubmissionTag).where(SubmissionTag.submission_id == submission.id, SubmissionTag.tag == tag),
     )
     if gone:
-        audit(db, participant, actor, "untag", {"submission_id": submission.id, "tag": tag})
-    return bool(gone)
-
-
-def audit(db: Session, participant: Participant, actor: str, action: str, detail: dict[str, object]) -> None:
-    """One audit row about the participant's record."""
-    db.add(
-        AuditEvent(
-            actor=actor,
-            action=action,
-            participant_id=participant.id,
-            study_version_id=participant.study_version_id,
-            detail=detail,
+        audit_participant(
+            db, participant, actor, "untag", detail={"submission_id": submission.id, "tag": tag}
         )
-    )
+    return bool(gone)
 
 
 # --- the experts' export ------------------------------------------------------------------------
@@ -324,15 +316,21 @@ SUBMISSION_COLUMNS = (
 )
 
 
+def of_study(slug: str) -> ColumnElement[bool]:
+    """Participants of the study ``slug`` (any version), for a query joining Participant."""
+    versions = (
+        select(StudyVersion.id).join(Study, Study.id == StudyVersion.study_id).where(Study.slug == slug)
+    )
+    return Participant.study_version_id.in_(versions)
+
+
 def submission_rows(db: Session, slug: str, now: datetime | None = None) -> list[dict[str, object]]:
     """One row per submitted session of the study: its development time and its tags."""
     rows = db.execute(
         select(Participant, StudySession, Submission)
-        .join(StudyVersion, StudyVersion.id == Participant.study_version_id)
-        .join(Study, Study.id == StudyVersion.study_id)
         .join(StudySession, StudySession.participant_id == Participant.id)
         .join(Submission, Submission.session_id == StudySession.id)
-        .where(Study.slug == slug)
+        .where(of_study(slug))
         .order_by(Participant.id, StudySession.number)
     ).all()
     tags = tags_of(db, [submission.id for _, _, submission in rows])
@@ -372,10 +370,8 @@ def interview_rows(db: Session, slug: str) -> list[dict[str, object]]:
     """Every typed interview answer of the study, one row each."""
     rows = db.execute(
         select(Participant, InterviewAnswer)
-        .join(StudyVersion, StudyVersion.id == Participant.study_version_id)
-        .join(Study, Study.id == StudyVersion.study_id)
         .join(InterviewAnswer, InterviewAnswer.participant_id == Participant.id)
-        .where(Study.slug == slug)
+        .where(of_study(slug))
         .order_by(Participant.id, InterviewAnswer.question_key)
     ).all()
     return [

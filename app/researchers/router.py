@@ -117,6 +117,14 @@ def add_account(request: Request, admin: Administrator, form: PostedForm, db: Db
     return RedirectResponse(f"/researcher/accounts?done={username.strip()}", status_code=303)
 
 
+def found_account(db: Session, account_id: int) -> Researcher:
+    """The account, or a 404."""
+    account = db.get(Researcher, account_id)
+    if account is None:
+        raise HTTPException(404, "No such account.")
+    return account
+
+
 @router.post("/accounts/{account_id}/role")
 def set_role(
     request: Request,
@@ -126,9 +134,7 @@ def set_role(
     db: DbDep,
 ) -> Response:
     """Give an account another role (audited, before and after; its sessions end)."""
-    account = db.get(Researcher, account_id)
-    if account is None:
-        raise HTTPException(404, "No such account.")
+    account = found_account(db, account_id)
     try:
         service.change_role(db, account, form.get("role", ""), actor_of(admin))
     except ValueError as error:
@@ -145,9 +151,7 @@ def assign_studies(
     db: DbDep,
 ) -> Response:
     """Assign an assistant the studies ticked (``study-<slug>``), audited before and after."""
-    account = db.get(Researcher, account_id)
-    if account is None:
-        raise HTTPException(404, "No such account.")
+    account = found_account(db, account_id)
     slugs = {key.removeprefix("study-") for key, value in form.items() if key.startswith("study-") and value}
     try:
         service.assign_studies(db, account, slugs, actor_of(admin))

@@ -34,13 +34,15 @@ def take_screenshot(page: object, name: str) -> None:
         page.screenshot(path=str(Path(folder) / name))  # type: ignore[attr-defined]
 
 
-def researcher_page(browser: Any, server: Server) -> Any:
-    """A page signed in as the researcher "ada", on the overview."""
+def researcher_page(
+    browser: Any, server: Server, username: str = "ada", password: str = "a long password"
+) -> Any:
+    """A page signed in as the researcher (by default "ada"), on the overview."""
     page = browser.new_page()
     page.set_default_timeout(30_000)
     page.goto(f"{server.url}/researcher/login")
-    page.fill("#username", "ada")
-    page.fill("#password", "a long password")
+    page.fill("#username", username)
+    page.fill("#password", password)
     page.click("main button[type=submit]")
     page.wait_for_url("**/researcher")
     return page
@@ -307,13 +309,7 @@ def test_an_administrator_assigns_an_assistant_the_monitor_of_a_study(
         enrolled = enrol_committed(db, load_bundled(db, "demo"))[0]
         load_bundled(db, "exp1-soccer")
         db.commit()
-    admin = browser.new_page()
-    admin.set_default_timeout(30_000)
-    admin.goto(f"{server.url}/researcher/login")
-    admin.fill("#username", "root")
-    admin.fill("#password", "a long password")
-    admin.click("main button[type=submit]")
-    admin.wait_for_url("**/researcher")
+    admin = researcher_page(browser, server, "root")
     admin.click("text=Accounts")
     admin.fill("#new-username", "grace")
     admin.select_option("#new-role", "assistant")
@@ -327,13 +323,7 @@ def test_an_administrator_assigns_an_assistant_the_monitor_of_a_study(
     assert admin.is_checked("#account-grace input[name=study-demo]")
     take_screenshot(admin, "researcher-accounts.png")
 
-    assistant = browser.new_page()
-    assistant.set_default_timeout(30_000)
-    assistant.goto(f"{server.url}/researcher/login")
-    assistant.fill("#username", "grace")
-    assistant.fill("#password", "another long password")
-    assistant.click("main button[type=submit]")
-    assistant.wait_for_url("**/researcher")
+    assistant = researcher_page(browser, server, "grace", "another long password")
     assert "exp1-soccer" not in assistant.text_content("main")
     assistant.click("text=Live monitor")
     assistant.wait_for_url("**/researcher/studies/demo/monitor")

@@ -45,7 +45,10 @@ def test_subtracting_keeps_exactly_the_points_outside_the_holes(
 ) -> None:
     rest = subtract(merged(spans), merged(holes))
     assert length(rest) <= length(merged(spans)) + 1e-9
+    ends = {end for span in spans + holes for end in span}
     for point in [0.3 + 13.7 * i for i in range(90)]:
+        if point in ends:
+            continue  # an end belongs to neither side of an open interval
         assert covered(rest, point) == (covered(spans, point) and not covered(merged(holes), point))
 
 

@@ -20,7 +20,7 @@ from app.editor.service import start_editing
 from app.models import AuditEvent, Participant, Researcher, Role, StudySession, StudyVersion
 from app.researchers.service import assign_studies
 from tests.fixtures.runs import make_run
-from tests.fixtures.web import enrol_committed, load_bundled, make_app, new_researcher, web_settings
+from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, new_researcher, web_settings
 
 pytestmark = pytest.mark.db
 
@@ -106,6 +106,13 @@ def values(db: Session) -> dict[str, str]:
     }
 
 
+def request(bot: Bot, method: str, url: str) -> Any:
+    """One request of the route as a page would make it (a GET's query, a POST's whole form)."""
+    if method == "GET":
+        return bot.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
+    return bot.client.post(url, data={"csrf_token": bot.csrf, **FORM}, follow_redirects=False)
+
+
 def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_should_be(
     app: FastAPI, db: Session, values: dict[str, str]
 ) -> None:
@@ -116,12 +123,7 @@ def test_every_researcher_route_is_listed_and_an_assistant_is_refused_where_it_s
     assistant = new_researcher(app, db, Role.ASSISTANT)
     before = state(db)
     for method, path in guarded:
-        url = filled(path, values)
-        if method == "GET":
-            answer = assistant.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
-        else:
-            form = {"csrf_token": assistant.csrf, **FORM}
-            answer = assistant.client.post(url, data=form, follow_redirects=False)
+        answer = request(assistant, method, filled(path, values))
         assert answer.status_code == 403, (method, path, answer.status_code)
         assert state(db) == before, (method, path)
 
@@ -139,12 +141,7 @@ def test_an_assigned_assistant_reaches_the_monitor_and_controls_of_their_study_a
         if (method, path) in OPEN_TO_ASSISTANTS:
             continue
         before = state(db)
-        url = filled(path, values)
-        if method == "GET":
-            answer = assistant.client.get(url, params={"from": "1", "to": "1"}, follow_redirects=False)
-        else:
-            form = {"csrf_token": assistant.csrf, **FORM}
-            answer = assistant.client.post(url, data=form, follow_redirects=False)
+        answer = request(assistant, method, filled(path, values))
         if (method, path) in ASSIGNED_ASSISTANTS:
             assert answer.status_code in (200, 303), (method, path, answer.status_code)
         else:
