@@ -75,7 +75,9 @@ def test_starting_makes_one_evaluation_per_agent_and_the_page_follows_them(
     assert "9 repetitions cancelled" in bot.page.text  # type: ignore[union-attr]
     db.expire_all()
     assert {run.status for run in db.scalars(select(Run))} == {RunStatus.CANCELLED}
-    actions = db.scalars(select(AuditEvent.action).where(AuditEvent.action.like("%evaluat%"))).all()
+    actions = db.scalars(
+        select(AuditEvent.action).where(AuditEvent.action.like("%evaluat%")).order_by(AuditEvent.id)
+    ).all()
     assert actions == ["evaluate_study", "evaluate_study", "cancel_evaluations"]
     report = bot.client.get(f"{page}/report.json").json()
     assert [record["condition"] for record in report] == ["QA", "QS"]

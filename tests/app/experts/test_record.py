@@ -65,7 +65,12 @@ def test_the_interview_shows_the_studys_questions_and_keeps_the_answers(
     assert [row.question_key for row in db.scalars(select(InterviewAnswer))] == ["new_domain"], (
         "blank removes"
     )
-    details = [row.detail for row in db.scalars(select(AuditEvent).where(AuditEvent.action == "interview"))]
+    details = [
+        row.detail
+        for row in db.scalars(
+            select(AuditEvent).where(AuditEvent.action == "interview").order_by(AuditEvent.id)
+        )
+    ]
     assert details == [{"questions": ["effort", "new_domain"]}, {"questions": ["effort"]}]
     exported = bot.client.get(f"/researcher/studies/{STUDY}/interview.csv")
     rows = list(csv.DictReader(io.StringIO(exported.text)))
@@ -117,7 +122,9 @@ def test_tags_go_on_submissions_once_each_come_off_and_reach_the_export(
     bot.submit(tags, {"remove": "symmetry"})
     db.expire_all()
     assert [row.tag for row in db.scalars(select(SubmissionTag))] == ["transitional"]
-    actions = db.scalars(select(AuditEvent.action).where(AuditEvent.action.in_(("tag", "untag")))).all()
+    actions = db.scalars(
+        select(AuditEvent.action).where(AuditEvent.action.in_(("tag", "untag"))).order_by(AuditEvent.id)
+    ).all()
     assert actions == ["tag", "tag", "tag", "untag"]
 
 

@@ -121,7 +121,10 @@ def test_an_administrator_assigns_an_assistant_studies_whose_monitor_they_then_s
     admin.submit(f"/researcher/accounts/{assistant.id}/studies", {})
     assert grace.open("/researcher/studies/demo/monitor").status_code == 403, "unassigned again"
     details = [
-        e.detail for e in db.scalars(select(AuditEvent).where(AuditEvent.action == "assistant_assigned"))
+        e.detail
+        for e in db.scalars(
+            select(AuditEvent).where(AuditEvent.action == "assistant_assigned").order_by(AuditEvent.id)
+        )
     ]
     assert details == [
         {"username": "grace", "before": [], "after": ["demo"]},
