@@ -331,6 +331,18 @@ def warm() -> None:
 @click.option(
     "--split", is_flag=True, help="With --load: the web app and the worker on separate cores (taskset)."
 )
+@click.option(
+    "--evaluation-scale",
+    is_flag=True,
+    help="Instead: a study's evaluation on 1 and 2 worker processes, and Experiment 2's projection.",
+)
+@click.option(
+    "--repetitions",
+    default=4,
+    show_default=True,
+    type=click.IntRange(1, 50),
+    help="With --evaluation-scale: repetitions per agent.",
+)
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
 def bench(
     quick: bool,
@@ -344,9 +356,16 @@ def bench(
     database_url: str | None,
     hostile: bool,
     split: bool,
+    evaluation_scale: bool,
+    repetitions: int,
     json_path: Path | None,
 ) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
+    if evaluation_scale:
+        from benchmarks.evaluation_scale import run_evaluation_scale
+
+        write_json(json_path, run_evaluation_scale(repetitions=repetitions, log=console.print))
+        return
     if load:
         from benchmarks.load import run_load_benchmark
 
