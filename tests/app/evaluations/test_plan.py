@@ -1,0 +1,71 @@
+"""What evaluating Experiment 2 makes, before any worker runs it: one baseline for the group,
+each participant's agents from their submissions, QRS built from a participant's QR and QS
+(its origin recorded, its file a valid QRS), and the agents without a submission skipped."""
+
+from __future__ import annotations
+
+import pytest
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.core.db import PROJECT_ROOT
+from app.editor.service import start_editing
+from app.evaluations.service import evaluate_study, group_seed
+from app.models import CodeSnapshot, Evaluation, Participant, StudySession, Submission
+from app.rl.hooks import check_source
+from app.sessions.service import change_session
+from tests.fixtures.web import enrol_committed, load_bundled
+
+pytestmark = pytest.mark.db
+REFERENCE = PROJECT_ROOT / "study_assets" / "reference" / "pursuit"
+PURSUIT = {"QA": "qa_relative.py", "QR": "qr_toward_prey.py", "QS": "qs_symmetry.py"}
+
+
+def submit(db: Session, participant: Participant, sources: dict[str, str]) -> None:
+    for session in db.scalars(select(StudySession).where(StudySession.participant_id == participant.id)):
+        if session.condition in sources:
+            start_editing(session)
+            participant.session_number, participant.page = session.number, "editor"
+            source = sources[session.condition]
+            db.add(
+                CodeSnapshot(session_id=session.id, seq=1, reason="autosave", source=source, sha256="a" * 64)
+            )
+            db.flush()
+            change_session(db, participant, session, "submit", "test", "the bot is done")
+
+
+def test_experiment_2s_plan_shares_its_baseline_builds_qrs_and_skips_what_is_missing(db: Session) -> None:
+    expert, careless = [e.participant for e in enrol_committed(db, load_bundled(db, "exp2-pursuit"), 2)]
+    submit(db, expert, {c: (REFERENCE / name).read_text() for c, name in PURSUIT.items()})
+    submit(db, careless, {"QR": "def shaping(state, action, next_state):\n    return -1.0\n"})
+    launch = evaluate_study(db, "exp2-pursuit", "test", repetitions=1)
+    db.commit()
+    assert launch.created == 6, "the baseline, the expert's four, the careless one's QR"
+    assert launch.skipped == [
+        f"{careless.pseudonym} pursuit QA: no QA submission yet",
+        f"{careless.pseudonym} pursuit QS: no QS submission yet",
+        f"{careless.pseudonym} pursuit QRS: no QRS submission yet",
+    ]
+    evaluations = db.scalars(select(Evaluation).order_by(Evaluation.id)).all()
+    assert [(e.agent, e.participant_id) for e in evaluations] == [
+        ("Q", None),
+        *[(agent, expert.id) for agent in ("QA", "QR", "QS", "QRS")],
+        ("QR", careless.id),
+    ]
+    assert {e.seed for e in evaluations} == {group_seed("exp2-pursuit", "pursuit")}
+    assert {e.procedure for e in evaluations} == {"evaluate"} and {e.repetitions for e in evaluations} == {1}
+    assert all(e.request["options"] == {"study_timing": True} for e in evaluations)
+    qrs = evaluations[4]
+    qr, qs = (
+        db.scalars(
+            select(Submission)
+            .join(StudySession, StudySession.id == Submission.session_id)
+            .where(StudySession.participant_id == expert.id, StudySession.condition == condition)
+        ).one()
+        for condition in ("QR", "QS")
+    )
+    assert qrs.origin is not None and qrs.origin["built_from"] == {"QR": qr.id, "QS": qs.id}
+    assert qrs.submission_id is None and qrs.source is not None
+    check_source(qrs.source, "QRS", False)
+    qa = evaluations[1]
+    assert qa.submission_id is not None and qa.source == (REFERENCE / PURSUIT["QA"]).read_text()
