@@ -145,24 +145,29 @@ def run_figures(db: Session) -> dict[str, Any]:
     }
 
 
+def repetition_seconds(domain: str, agent: str, source: str | None, options: dict[str, bool]) -> float:
+    """One repetition of the agent on the domain's evaluation procedure, in this process."""
+    request = RunRequest(domain, agent, source=source, procedure="evaluate", repetitions=1, options=options)
+    started = time.monotonic()
+    *_, result = stream(request)
+    assert result["type"] == "result" and not result.get("error"), result
+    return time.monotonic() - started
+
+
+def reference_source(files: dict[str, str], agent: str) -> str | None:
+    """The reference agent's file (None for the baseline)."""
+    return (REFERENCE / files[agent]).read_text() if agent in files else None
+
+
 def soccer_mix_seconds(participants: int) -> float:
     """One repetition of the evaluation's mix (the baseline, then QA and QS per participant), in this
     process: the engine's own time per repetition."""
-    seconds = {}
-    for agent in ("Q", "QA", "QS"):
-        source = (REFERENCE / SOCCER[agent]).read_text() if agent in SOCCER else None
-        request = RunRequest(
-            "soccer-v1",
-            agent,
-            source=source,
-            procedure="evaluate",
-            repetitions=1,
-            options={"builtin_shaping": True},
+    seconds = {
+        agent: repetition_seconds(
+            "soccer-v1", agent, reference_source(SOCCER, agent), {"builtin_shaping": True}
         )
-        started = time.monotonic()
-        *_, result = stream(request)
-        assert result["type"] == "result" and not result.get("error"), result
-        seconds[agent] = time.monotonic() - started
+        for agent in ("Q", "QA", "QS")
+    }
     return (seconds["Q"] + participants * (seconds["QA"] + seconds["QS"])) / (1 + 2 * participants)
 
 
@@ -170,19 +175,8 @@ def pursuit_repetition_seconds(agents: list[str], log: Log) -> dict[str, float]:
     """One repetition of each Pursuit agent on Experiment 2's evaluation, in this process."""
     seconds = {}
     for agent in agents:
-        source = (REFERENCE / PURSUIT[agent]).read_text() if agent in PURSUIT else None
-        request = RunRequest(
-            "pursuit-v1",
-            agent,
-            source=source,
-            procedure="evaluate",
-            repetitions=1,
-            options={"study_timing": True},
-        )
-        started = time.monotonic()
-        *_, result = stream(request)
-        assert result["type"] == "result" and not result.get("error"), result
-        seconds[agent] = time.monotonic() - started
+        source = reference_source(PURSUIT, agent)
+        seconds[agent] = repetition_seconds("pursuit-v1", agent, source, {"study_timing": True})
         log(f"Pursuit {agent}, one evaluation repetition in this process: {seconds[agent]:.1f} s")
     return seconds
 
