@@ -25,12 +25,14 @@ from app.core.db import PROJECT_ROOT, make_engine, make_session_factory
 from app.core.errors import Conflict, TooMany
 from app.core.gate import DatabaseGate, gate_capacity
 from app.core.guard import RequestGuard
+from app.core.leader import Lease, scheduler_lease
 from app.core.security import secret_key
 from app.core.templating import render, templates
 from app.deps import NotSignedIn
 from app.editor.router import router as editor_router
 from app.evaluations.router import router as evaluations_router
 from app.exports.router import router as exports_router
+from app.health.router import router as health_router
 from app.monitor.router import router as monitor_router
 from app.participants.router import router as participants_router
 from app.participation.router import router as participation_router
@@ -100,6 +102,7 @@ def create_app(
         analysis_router,
         exports_router,
         audit_router,
+        health_router,
     )
     for router in routers:
         app.include_router(router)
@@ -198,21 +201,28 @@ def wants_json(request: Request) -> bool:
 
 @contextlib.asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-    """Run the deadline scheduler beside the app."""
-    task = asyncio.create_task(deadline_scheduler(app))
+    """Run the deadline scheduler beside the app (it sweeps only while this process holds its lease)."""
+    url = engine_of(app.state.sessions).url.render_as_string(hide_password=False)
+    lease = app.state.scheduler_lease = scheduler_lease(url)
+    task = asyncio.create_task(deadline_scheduler(app, lease))
     try:
         yield
     finally:
         task.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await task
+        lease.release()
 
 
-async def deadline_scheduler(app: FastAPI) -> None:
-    """Submit sessions whose deadline has passed, even when nobody's browser is open."""
+async def deadline_scheduler(app: FastAPI, lease: Lease) -> None:
+    """Submit sessions whose deadline has passed, even when nobody's browser is open; of all the
+    platform's web processes, only the one holding ``lease`` sweeps, so each sweep runs once."""
     period = app.state.settings.deadline_sweep_seconds
     while True:
         try:
+            if not await asyncio.to_thread(lease.hold):
+                await asyncio.sleep(period)
+                continue
             silent_after = app.state.settings.worker_silent_after_seconds
             done = await asyncio.to_thread(sweep_deadlines, app.state.sessions, silent_after)
             if done:

@@ -16,6 +16,7 @@ from app.core.db import make_engine, make_session_factory, upgrade
 from app.core.errors import Conflict
 from app.evaluations.cli import evaluate
 from app.exports.cli import export
+from app.health.cli import health
 from app.models import Role
 from app.serve import Welcome
 from app.studies.schemas import StudyFileError, load_study_file
@@ -55,6 +56,29 @@ def serve(host: str, port: int, no_worker: bool, concurrency: int) -> None:
     finally:
         if worker is not None:
             stop_worker(worker)
+
+
+@click.command()
+@click.option("--host", default="127.0.0.1", show_default=True)
+@click.option("--port", default=8000, show_default=True, type=int)
+@click.option("--workers", default=2, show_default=True, type=click.IntRange(1, 64), help="Web processes.")
+@click.option("--log-level", default="info", show_default=True)
+def web(host: str, port: int, workers: int, log_level: str) -> None:
+    """Serve the web app alone, in WORKERS processes (production: migrations, studies and workers
+    are run separately; the deadline scheduler runs in whichever process holds its lease)."""
+    import uvicorn
+
+    from app.serve import proxy_options
+
+    uvicorn.run(
+        "app.main:create_app",
+        factory=True,
+        host=host,
+        port=port,
+        workers=workers,
+        log_level=log_level,
+        **proxy_options(get_settings()),
+    )
 
 
 def print_welcome(welcome: Welcome) -> None:
@@ -215,4 +239,4 @@ def session_extend(participant: str, minutes: float, reason: str) -> None:
     change_clock(participant, "extend", reason, minutes)
 
 
-COMMANDS = (serve, study, participants, researcher, session_clock, evaluate, export)
+COMMANDS = (serve, web, health, study, participants, researcher, session_clock, evaluate, export)

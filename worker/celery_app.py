@@ -8,8 +8,6 @@ stuck: it is run again or failed with a reason.
 from __future__ import annotations
 
 import logging
-import os
-import socket
 import threading
 from typing import Any
 
@@ -17,6 +15,7 @@ from celery import Celery
 from celery.signals import worker_process_init, worker_ready, worker_shutdown
 
 from app.core.config import get_settings
+from app.core.hostid import process_name
 from app.core.queue import make_celery
 
 log = logging.getLogger("sasslab.worker")
@@ -49,7 +48,7 @@ def _stop(**_: Any) -> None:
     _forget()
 
 
-WORKER_NAME = f"{socket.gethostname()}:{os.getpid()}"
+WORKER_NAME = process_name()
 """This worker's heartbeat row: the web side refuses test runs while no worker beats."""
 
 

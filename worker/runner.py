@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import logging
 import os
-import socket
 import threading
 import time
 import traceback
@@ -23,6 +22,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from app.core.config import Settings, get_settings
 from app.core.db import make_engine, make_session_factory
+from app.core.hostid import process_host, process_name
 from app.models.run import RunStatus
 from app.rl.limits import Limits
 from app.runs import service
@@ -57,14 +57,14 @@ def jail() -> Jail:
 
 
 def worker_name() -> str:
-    """host:pid of this process."""
-    return f"{socket.gethostname()}:{os.getpid()}"
+    """host:pid of this process, the host naming its PID namespace too."""
+    return process_name()
 
 
 def worker_alive(name: str) -> bool:
     """Whether a worker process is alive; True when it is on another host (only its heartbeat tells)."""
     host, _, pid = name.rpartition(":")
-    if host != socket.gethostname() or not pid.isdigit():
+    if host != process_host() or not pid.isdigit():
         return True
     try:
         os.kill(int(pid), 0)

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
+from app.core.hostid import pid_namespace
+
 PROJECT = Path(__file__).resolve().parents[2]
 CODE = ("app/__init__.py", "app/rl", "worker/__init__.py", "worker/sandbox")
 """The project's files the child needs, bound at the same paths (numba's cache keys on them)."""
@@ -26,7 +28,7 @@ SETPRIV = "/usr/bin/setpriv"
 WORK = "/tmp/sasslab-participant"
 """The jailed child's working folder, in its private /tmp."""
 SANDBOX_UID_BASE, SANDBOX_UIDS = 100_000, 60_000
-"""As root, children run as uid BASE + (worker pid mod UIDS): users of their own."""
+"""As root, children run as a uid in BASE .. BASE + UIDS that their worker process picks."""
 THREADS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 BOOT = "import sys; sys.path[:0] = sys.argv[1:]; from worker.sandbox.child import main; main({spare})"
 UNSANDBOXED_SETTING = "SASSLAB_DEV_ALLOW_UNSANDBOXED"
@@ -120,7 +122,7 @@ def user_args() -> list[str]:
     """
     if not privileged():
         return []
-    uid = str(SANDBOX_UID_BASE + os.getpid() % SANDBOX_UIDS)
+    uid = str(sandbox_uid())
     return [
         SETPRIV,
         "--reuid",
@@ -133,6 +135,12 @@ def user_args() -> list[str]:
         "--no-new-privs",
         "--",
     ]
+
+
+def sandbox_uid() -> int:
+    """This worker process's children's uid: its pid and PID namespace together pick it, so
+    worker containers on one host (each counting pids from 1) rarely share one."""
+    return SANDBOX_UID_BASE + (pid_namespace() * 7919 + os.getpid()) % SANDBOX_UIDS
 
 
 def mount_args(tmp_mb: int) -> list[str]:

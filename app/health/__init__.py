@@ -1,0 +1,1 @@
+"""Health checks: the web app's /healthz and the commands container health checks call."""
