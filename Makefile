@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 
 TEST_POSTGRES ?= postgresql+psycopg://postgres@127.0.0.1:5432/test
 
-.PHONY: run test sandbox browser bench baselines warm clean
+.PHONY: run test sandbox browser bench baselines warm clean wheels image compose-test
 
 $(STAMP): pyproject.toml package.json
 	python3 -m venv $(VENV)
@@ -49,6 +49,19 @@ test: $(STAMP) sandbox browser
 	  SASSLAB_TEST_DATABASE_URL=$(TEST_POSTGRES) $(VENV)/bin/pytest -m db; \
 	elif [ -n "$$SASSLAB_REQUIRE_POSTGRES" ]; then echo "PostgreSQL at $(TEST_POSTGRES) is not reachable" >&2; exit 1; \
 	else echo "PostgreSQL not reachable at $(TEST_POSTGRES): database tests ran on SQLite only"; fi
+
+# Wheels of the platform's dependencies for the image, for builds that cannot reach the index
+# (Debian's Python 3.11.2 also needs async-timeout, which this venv's newer Python does not).
+wheels: $(STAMP)
+	$(PY) -m pip wheel --quiet --wheel-dir deploy/wheelhouse . "setuptools>=77" "async-timeout>=4.0.3"
+
+# The images docker-compose.yml runs (the platform, PostgreSQL, Redis, the TLS proxy).
+image: wheels
+	if docker compose version >/dev/null 2>&1; then docker compose build; else docker-compose build; fi
+
+# The stack on this machine: built, up with 2 web processes and 3 workers, walked, torn down.
+compose-test: $(STAMP)
+	deploy/compose-test
 
 bench: $(STAMP)
 	$(VENV)/bin/sasslab bench

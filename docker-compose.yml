@@ -1,46 +1,161 @@
-# Scale-out: PostgreSQL, Redis and any number of workers (`docker compose up --scale worker=8`).
-# On one machine without Docker, `sasslab worker` alone uses SQLite and an embedded broker.
+# The platform on one or several machines: TLS proxy, web processes, PostgreSQL, Redis,
+# migrations and any number of sandboxed workers. The README's "Production" section says what
+# to set. In short, on the main host:
+#   deploy/make-secrets            # once: passwords, the secret key, the services' URLs
+#   docker compose up -d --scale worker=3
+# and on each further worker host, its secrets pointing at the main host's services
+# (deploy/make-secrets --worker-of HOST, with the main host's files):
+#   docker compose up -d --no-deps --scale worker=4 worker
+#
+# Every service uses the host's network: workers on other machines reach PostgreSQL and Redis
+# at the host's address with no port publishing or NAT in between, the host's firewall
+# decides who may, and each port below can be moved by a variable. PostgreSQL and Redis
+# listen on loopback only until SASSLAB_POSTGRES_LISTEN and SASSLAB_REDIS_BIND say otherwise.
+
+x-image: &image
+  image: ${SASSLAB_IMAGE:-sasslab:latest}
+  build:
+    context: .
+    network: host
+    args: {BASE_IMAGE: "${SASSLAB_BASE_IMAGE:-debian:bookworm-slim}"}
+
+x-platform: &platform
+  # DATABASE_URL, REDIS_URL and SASSLAB_SECRET_KEY are read from /run/secrets (SASSLAB_SECRETS_DIR).
+  SASSLAB_BASE_URL: https://${SASSLAB_SERVER_NAME:-localhost}:${SASSLAB_HTTPS_PORT:-443}
+  SASSLAB_SECURE_COOKIES: "1"
+  SASSLAB_TRUSTED_PROXIES: 127.0.0.1
+  WORKER_CONCURRENCY: ${SASSLAB_WORKER_CONCURRENCY:-2}
+
+x-app-secrets: &app-secrets [DATABASE_URL, REDIS_URL, SASSLAB_SECRET_KEY]
+
 services:
   postgres:
-    image: postgres:15
+    build: {context: ., dockerfile: deploy/postgres/Dockerfile, network: host}
+    image: sasslab-postgres:15
+    network_mode: host
     environment:
-      POSTGRES_USER: sasslab
-      POSTGRES_PASSWORD: sasslab
-      POSTGRES_DB: sasslab
+      POSTGRES_PORT: ${SASSLAB_POSTGRES_PORT:-5432}
+      POSTGRES_LISTEN: ${SASSLAB_POSTGRES_LISTEN:-127.0.0.1}
+    secrets: [postgres_password]
     volumes: [postgres:/var/lib/postgresql/data]
+    stop_grace_period: 60s
     healthcheck:
-      test: ["CMD-SHELL", "pg_isready -U sasslab"]
-      interval: 2s
+      test: ["CMD", "pg_isready", "-q", "-h", "127.0.0.1", "-p", "${SASSLAB_POSTGRES_PORT:-5432}"]
+      interval: 5s
+      timeout: 5s
       retries: 30
+    restart: unless-stopped
 
   redis:
-    image: redis:7
-    # Runs are never lost with Redis's data: the workers' sweep sends again a queued run
-    # whose message a restart dropped. Persistence only saves that wait.
-    command: ["redis-server", "--appendonly", "yes"]
+    build: {context: ., dockerfile: deploy/redis/Dockerfile, network: host}
+    image: sasslab-redis:7
+    network_mode: host
+    environment:
+      REDIS_PORT: ${SASSLAB_REDIS_PORT:-6379}
+      REDIS_BIND: ${SASSLAB_REDIS_BIND:-127.0.0.1}
+    secrets: [redis_password]
     volumes: [redis:/data]
+    healthcheck:
+      test: ["CMD-SHELL", "REDISCLI_AUTH=$$(cat /run/secrets/redis_password) redis-cli -p ${SASSLAB_REDIS_PORT:-6379} ping | grep -q PONG"]
+      interval: 5s
+      timeout: 5s
+      retries: 30
+    restart: unless-stopped
 
   migrate:
-    build: .
+    <<: *image
+    network_mode: host
     command: ["sasslab", "db", "upgrade"]
-    environment: &platform
-      DATABASE_URL: postgresql+psycopg://sasslab:sasslab@postgres:5432/sasslab
-      REDIS_URL: redis://redis:6379/0
+    environment: *platform
+    secrets: *app-secrets
     depends_on:
       postgres: {condition: service_healthy}
 
-  worker:
-    build: .
-    command: ["sasslab", "worker", "--concurrency", "2"]
+  web:
+    <<: *image
+    network_mode: host
+    # Several processes; the deadline scheduler runs in whichever holds its lease, so once.
+    command:
+      - sasslab
+      - web
+      - --host=127.0.0.1
+      - --port=${SASSLAB_WEB_PORT:-8000}
+      - --workers=${SASSLAB_WEB_PROCESSES:-2}
     environment: *platform
-    # bubblewrap makes mount, PID and network namespaces: the container needs the right
-    # to (Docker's default seccomp and AppArmor profiles refuse it).
-    cap_add: [SYS_ADMIN]
-    security_opt: ["seccomp=unconfined", "apparmor=unconfined"]
+    secrets: *app-secrets
+    volumes: [data:/srv/data]
+    healthcheck:
+      test: ["CMD", "sasslab", "health", "web", "--url", "http://127.0.0.1:${SASSLAB_WEB_PORT:-8000}/healthz"]
+      interval: 10s
+      timeout: 10s
+      retries: 12
     depends_on:
       migrate: {condition: service_completed_successfully}
-      redis: {condition: service_started}
+      redis: {condition: service_healthy}
+    restart: unless-stopped
+
+  proxy:
+    build: {context: ., dockerfile: deploy/proxy/Dockerfile, network: host}
+    image: sasslab-proxy:latest
+    network_mode: host
+    environment:
+      SERVER_NAME: ${SASSLAB_SERVER_NAME:-localhost}
+      HTTPS_PORT: ${SASSLAB_HTTPS_PORT:-443}
+      HTTP_PORT: ${SASSLAB_HTTP_PORT:-80}
+      WEB_PORT: ${SASSLAB_WEB_PORT:-8000}
+    volumes: [tls:/etc/sasslab-tls]
+    healthcheck:
+      test: ["CMD", "curl", "-fsSk", "-o", "/dev/null", "https://127.0.0.1:${SASSLAB_HTTPS_PORT:-443}/healthz"]
+      interval: 10s
+      timeout: 5s
+      retries: 12
+    depends_on:
+      web: {condition: service_healthy}
+    restart: unless-stopped
+
+  worker:
+    <<: *image
+    network_mode: host
+    command: ["sasslab", "worker", "--loglevel=warning"]
+    environment: *platform
+    secrets: *app-secrets
+    # Root in its own container: bubblewrap makes each jail's namespaces and mounts, and the
+    # jailed child then drops to a uid of its own with no capabilities at all.
+    user: root
+    cap_drop: [ALL]
+    cap_add:
+      - SYS_ADMIN   # bubblewrap: new mount, PID, UTS, IPC and network namespaces, and the jail's mounts
+      - SETUID      # setpriv: the jailed child's own uid
+      - SETGID      # setpriv: its own gid, with no supplementary groups
+      - SETPCAP     # bubblewrap and setpriv: empty the child's capability bounding set
+      - KILL        # the worker ends its jailed children, which run as other uids
+      - DAC_OVERRIDE  # the worker reads and removes its children's private /tmp files
+    security_opt:
+      # Docker's default seccomp and AppArmor profiles refuse mount() and pivot_root() even
+      # with SYS_ADMIN; the jail installs its own seccomp filter on the participant's code.
+      - seccomp=unconfined
+      - apparmor=unconfined
+    stop_grace_period: 60s
+    healthcheck:
+      test: ["CMD", "sasslab", "health", "worker"]
+      interval: 10s
+      timeout: 10s
+      start_period: 120s
+      retries: 6
+    depends_on:
+      migrate: {condition: service_completed_successfully}
+      redis: {condition: service_healthy}
+    restart: unless-stopped
+
+secrets:
+  postgres_password: {file: "${SASSLAB_SECRETS:-./deploy/secrets}/postgres_password"}
+  redis_password: {file: "${SASSLAB_SECRETS:-./deploy/secrets}/redis_password"}
+  DATABASE_URL: {file: "${SASSLAB_SECRETS:-./deploy/secrets}/DATABASE_URL"}
+  REDIS_URL: {file: "${SASSLAB_SECRETS:-./deploy/secrets}/REDIS_URL"}
+  SASSLAB_SECRET_KEY: {file: "${SASSLAB_SECRETS:-./deploy/secrets}/SASSLAB_SECRET_KEY"}
 
 volumes:
   postgres:
   redis:
+  data:
+  tls:

@@ -26,6 +26,7 @@ from app.core.errors import Conflict, TooMany
 from app.core.gate import DatabaseGate, gate_capacity
 from app.core.guard import RequestGuard
 from app.core.leader import Lease, scheduler_lease
+from app.core.limits import close_limits
 from app.core.security import secret_key
 from app.core.templating import render, templates
 from app.deps import NotSignedIn
@@ -212,6 +213,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         with contextlib.suppress(asyncio.CancelledError):
             await task
         lease.release()
+        close_limits(app.state)
 
 
 async def deadline_scheduler(app: FastAPI, lease: Lease) -> None:

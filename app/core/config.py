@@ -1,7 +1,8 @@
-"""Settings read from the environment."""
+"""Settings read from the environment, and from secret files beside it."""
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from pathlib import Path
 
@@ -17,6 +18,12 @@ def _default_data_dir() -> Path:
 class Settings(BaseSettings):
     """The platform's settings; each field is read from the environment variable named beside it."""
 
+    # SASSLAB_SECRETS_DIR (read by get_settings) names a folder such as Docker's /run/secrets in
+    # which each variable may also be a file of its name (DATABASE_URL, REDIS_URL,
+    # SASSLAB_SECRET_KEY, any other), its value with surrounding whitespace (the file's final
+    # newline) stripped, so that passwords stay out of the environment. The environment wins
+    # over a file.
+
     # No prefix: DATABASE_URL and REDIS_URL are the names hosting services set. A field whose
     # variable is not its upper-cased name carries an alias and answers to that name only:
     # populate_by_name would also read ALLOW_UNSANDBOXED from the environment, a second, quiet
@@ -29,7 +36,8 @@ class Settings(BaseSettings):
     database_url: str | None = Field(default=None, alias="DATABASE_URL", repr=False)
     """DATABASE_URL: an SQLAlchemy URL; None means SQLite in data_dir."""
     redis_url: str | None = Field(default=None, alias="REDIS_URL", repr=False)
-    """REDIS_URL: the Celery broker; None means the embedded broker in broker_dir."""
+    """REDIS_URL: the Celery broker and the web processes' shared rate limits; None means the
+    embedded broker in broker_dir, and each web process counting its own."""
     data_dir: Path = Field(default_factory=_default_data_dir, alias="SASSLAB_DATA_DIR")
     """SASSLAB_DATA_DIR: the SQLite database and the embedded broker live here."""
     allow_unsandboxed: bool = Field(default=False, alias="SASSLAB_DEV_ALLOW_UNSANDBOXED")
@@ -99,7 +107,26 @@ class Settings(BaseSettings):
         return self.data_dir / "broker"
 
 
+SECRETS_DIR_ENV = "SASSLAB_SECRETS_DIR"
+
+
+class SecretsDirMissing(RuntimeError):
+    """SASSLAB_SECRETS_DIR names no folder (a typo there must not start the platform on other settings)."""
+
+
+def secrets_dir() -> Path | None:
+    """The folder SASSLAB_SECRETS_DIR names, if it is set (empty counts as unset)."""
+    named = os.environ.get(SECRETS_DIR_ENV)
+    if not named:
+        return None
+    folder = Path(named).expanduser().absolute()
+    if not folder.is_dir():
+        raise SecretsDirMissing(f"{SECRETS_DIR_ENV} is {named!r}, but {folder} is not a folder")
+    return folder
+
+
 @lru_cache(maxsize=1)
 def get_settings() -> Settings:
     """The process's settings, read once; tests call get_settings.cache_clear() after changing env."""
-    return Settings()
+    # Typed from the fields alone, the constructor hides the sources' options BaseSettings takes.
+    return Settings(_secrets_dir=secrets_dir())  # type: ignore[call-arg]

@@ -1,13 +1,13 @@
-"""Secrets, participant tokens and codes, researcher passwords, CSRF checks and rate limits."""
+"""Secrets, participant tokens and codes, researcher passwords and CSRF checks."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
+import os
 import secrets
-import threading
-import time
-from collections import deque
+import tempfile
 from pathlib import Path
 
 from fastapi import HTTPException, Request
@@ -31,8 +31,23 @@ def secret_key(settings: Settings) -> str:
         return settings.secret_key
     path = settings.data_dir / "secret_key"
     if not path.exists():
-        write_private(path, secrets.token_urlsafe(48))
+        create_private(path, secrets.token_urlsafe(48))
     return path.read_text().strip()
+
+
+def create_private(path: Path, text: str) -> None:
+    """Create an owner-only file holding ``text`` unless it exists (of racing processes, one wins)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")  # mode 0600
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(text)
+        # Unlike a rename, a link refuses to replace a file another process has just created; and
+        # the file appears whole, so whoever reads it after this line reads the winner's key.
+        with contextlib.suppress(FileExistsError):
+            os.link(temporary, path)
+    finally:
+        os.unlink(temporary)
 
 
 def write_private(path: Path, text: str) -> None:
@@ -141,42 +156,3 @@ def is_form(request: Request) -> bool:
     """True for a posted HTML form."""
     kind = request.headers.get("content-type", "")
     return kind.startswith(("application/x-www-form-urlencoded", "multipart/form-data"))
-
-
-class RateLimiter:
-    """At most ``limit`` events per key in any ``window`` seconds, within this process."""
-
-    def __init__(self, limit: int, window: float = 60.0) -> None:
-        self.limit = limit
-        self.window = window
-        self._events: dict[str, deque[float]] = {}
-        self._lock = threading.Lock()
-
-    def hit(self, key: str) -> float | None:
-        """Count one event; None if allowed, else the seconds until one would be."""
-        return self._count(key, record=True)
-
-    def blocked(self, key: str) -> float | None:
-        """Without counting anything: None if an event would be allowed, else the seconds until one
-        would be (for limits that count failures only, recorded with ``hit`` once one fails)."""
-        return self._count(key, record=False)
-
-    def _count(self, key: str, record: bool) -> float | None:
-        now = time.monotonic()
-        with self._lock:
-            events = self._events.setdefault(key, deque())
-            while events and events[0] <= now - self.window:
-                events.popleft()
-            if len(events) >= self.limit:
-                return events[0] + self.window - now
-            if record:
-                events.append(now)
-            elif not events:
-                del self._events[key]
-            return None
-
-
-def limiter(request: Request, name: str, limit: int) -> RateLimiter:
-    """The app's limiter ``name`` (one per app, so tests and apps never share counts)."""
-    limiters: dict[tuple[str, int], RateLimiter] = request.app.state.limiters
-    return limiters.setdefault((name, limit), RateLimiter(limit))

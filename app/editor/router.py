@@ -15,7 +15,8 @@ from sqlalchemy.orm import Session
 from app.core.config import Settings
 from app.core.db import utcnow
 from app.core.errors import Conflict, TooMany
-from app.core.security import limiter, verify_csrf
+from app.core.limits import limiter
+from app.core.security import verify_csrf
 from app.core.timestamps import iso_utc
 from app.deps import CurrentGroup, CurrentParticipant, CurrentSession, CurrentStudy, DbDep, SettingsDep
 from app.editor import service

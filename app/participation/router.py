@@ -10,7 +10,8 @@ from fastapi.responses import RedirectResponse, Response
 from sqlalchemy.orm import Session
 
 from app.core.errors import FormErrors
-from app.core.security import code_digest, code_of_token, limiter, normalise_code, verify_csrf
+from app.core.limits import limiter
+from app.core.security import code_digest, code_of_token, normalise_code, verify_csrf
 from app.core.templating import render
 from app.deps import CurrentGroup, CurrentParticipant, CurrentStudy, DbDep, PostedForm, SettingsDep
 from app.models import Participant, StudySession

@@ -8,7 +8,8 @@ from fastapi import APIRouter, Depends, HTTPException, Path, Request
 from fastapi.responses import RedirectResponse, Response
 from sqlalchemy.orm import Session
 
-from app.core.security import limiter, verify_csrf
+from app.core.limits import limiter
+from app.core.security import verify_csrf
 from app.core.templating import render
 from app.deps import Administrator, CurrentResearcher, DbDep, PostedForm, SettingsDep, actor_of
 from app.models import Researcher, Role

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
-from app.core.config import Settings, get_settings
+from app.core.config import SecretsDirMissing, Settings, get_settings
 
 
 def test_defaults_put_everything_in_the_data_dir(clean_settings: pytest.MonkeyPatch, tmp_path: Path) -> None:
@@ -89,3 +89,59 @@ def test_get_settings_is_cached_until_cleared(clean_settings: pytest.MonkeyPatch
     assert get_settings().data_dir == first.data_dir
     get_settings.cache_clear()
     assert get_settings().data_dir == tmp_path
+
+
+def secrets_folder(root: Path, **files: str) -> Path:
+    """A folder of secret files, as Docker mounts at /run/secrets."""
+    folder = root / "secrets"
+    folder.mkdir()
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    return folder
+
+
+def test_values_are_read_from_secret_files_without_their_newline(
+    clean_settings: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    folder = secrets_folder(
+        tmp_path,
+        DATABASE_URL="postgresql+psycopg://sasslab:hunter2@db/sasslab\n",
+        REDIS_URL="redis://:hunter3@broker:6379/0\n",
+        SASSLAB_SECRET_KEY="a key from a file\n",
+        WORKER_CONCURRENCY="3\n",
+    )
+    clean_settings.delenv("SASSLAB_SECRET_KEY", raising=False)
+    clean_settings.setenv("SASSLAB_SECRETS_DIR", str(folder))
+    settings = get_settings()
+    assert settings.database_url == "postgresql+psycopg://sasslab:hunter2@db/sasslab"
+    assert settings.redis_url == "redis://:hunter3@broker:6379/0"
+    assert settings.secret_key == "a key from a file"
+    assert settings.worker_concurrency == 3
+
+
+def test_the_environment_wins_over_a_secret_file(clean_settings: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    folder = secrets_folder(tmp_path, REDIS_URL="redis://from-file/0\n", MAX_ATTEMPTS="5")
+    clean_settings.setenv("SASSLAB_SECRETS_DIR", str(folder))
+    clean_settings.setenv("REDIS_URL", "redis://from-env/0")
+    settings = get_settings()
+    assert settings.redis_url == "redis://from-env/0"
+    assert settings.max_attempts == 5
+
+
+def test_secret_files_are_read_only_from_the_folder_named(
+    clean_settings: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    secrets_folder(tmp_path, REDIS_URL="redis://from-file/0")
+    clean_settings.chdir(tmp_path / "secrets")
+    assert get_settings().redis_url is None
+    clean_settings.setenv("SASSLAB_SECRETS_DIR", "")
+    get_settings.cache_clear()
+    assert get_settings().redis_url is None, "empty counts as unset"
+
+
+def test_a_missing_secrets_folder_is_a_clear_error(
+    clean_settings: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    clean_settings.setenv("SASSLAB_SECRETS_DIR", str(tmp_path / "absent"))
+    with pytest.raises(SecretsDirMissing, match=r"SASSLAB_SECRETS_DIR .* is not a folder"):
+        get_settings()
