@@ -23,7 +23,7 @@ WORKDIR /srv/sasslab
 # built on a host whose builds cannot reach the package index (`make wheels`); when it holds
 # none, pip uses the index.
 COPY deploy/wheelhouse /wheelhouse
-COPY pyproject.toml README.md ./
+COPY pyproject.toml ./
 RUN python3 -m venv /opt/sasslab \
     && python3 -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
     && if ls /wheelhouse/*.whl >/dev/null 2>&1; then offline="--no-index"; else offline=""; fi \
@@ -32,7 +32,7 @@ RUN python3 -m venv /opt/sasslab \
 
 # The code editor's files come from npm (`npm ci` in the checkout, which `make` runs).
 COPY node_modules/codemirror node_modules/codemirror
-COPY alembic.ini ./
+COPY alembic.ini README.md ./
 COPY app app
 COPY worker worker
 COPY benchmarks benchmarks

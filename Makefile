@@ -51,9 +51,14 @@ test: $(STAMP) sandbox browser
 	else echo "PostgreSQL not reachable at $(TEST_POSTGRES): database tests ran on SQLite only"; fi
 
 # Wheels of the platform's dependencies for the image, for builds that cannot reach the index
-# (Debian's Python 3.11.2 also needs async-timeout, which this venv's newer Python does not).
+# (Debian's Python 3.11.2 also needs async-timeout, which this venv's newer Python does not);
+# only the dependencies, so the image's dependency layer outlives code changes.
 wheels: $(STAMP)
-	$(PY) -m pip wheel --quiet --wheel-dir deploy/wheelhouse . "setuptools>=77" "async-timeout>=4.0.3"
+	$(PY) -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" \
+	  > deploy/wheelhouse/requirements.txt
+	$(PY) -m pip wheel --quiet --wheel-dir deploy/wheelhouse -r deploy/wheelhouse/requirements.txt \
+	  "setuptools>=77" "async-timeout>=4.0.3"
+	rm -f deploy/wheelhouse/requirements.txt deploy/wheelhouse/sasslab-*.whl  # the code is copied, not a wheel
 
 # The images docker-compose.yml runs (the platform, PostgreSQL, Redis, the TLS proxy).
 image: wheels

@@ -124,15 +124,16 @@ services:
     user: root
     cap_drop: [ALL]
     cap_add:
-      - SYS_ADMIN   # bubblewrap: new mount, PID, UTS, IPC and network namespaces, and the jail's mounts
+      - SYS_ADMIN   # bubblewrap: the jail's mount, PID, UTS, IPC and network namespaces, its mounts
+      - NET_ADMIN   # bubblewrap: the loopback interface inside each jail's new network namespace
       - SETUID      # setpriv: the jailed child's own uid
       - SETGID      # setpriv: its own gid, with no supplementary groups
-      - SETPCAP     # bubblewrap and setpriv: empty the child's capability bounding set
-      - KILL        # the worker ends its jailed children, which run as other uids
-      - DAC_OVERRIDE  # the worker reads and removes its children's private /tmp files
+      - SETPCAP     # setpriv: the child's capability bounding set emptied
+      - KILL        # the worker ends jailed children, which run as other uids
     security_opt:
-      # Docker's default seccomp and AppArmor profiles refuse mount() and pivot_root() even
-      # with SYS_ADMIN; the jail installs its own seccomp filter on the participant's code.
+      # Docker's default seccomp profile refuses pivot_root even with SYS_ADMIN (and where
+      # AppArmor is on, its docker-default profile refuses mount); the participant's code
+      # runs under the jail's own seccomp filter, audit hook and limits.
       - seccomp=unconfined
       - apparmor=unconfined
     stop_grace_period: 60s

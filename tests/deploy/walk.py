@@ -342,9 +342,12 @@ def main() -> None:
         cert = certificate(stack, folder)
         rows = enrol(stack, 6)
         scheduler_runs_once(stack)
-        walk_a_session(stack, cert, rows[0])
-        kill_a_worker_mid_run(stack, cert, next(r for r in rows[1:] if r["order"][0] != "QR"))
-        restart_redis_mid_run(stack, cert, rows[2])
+        walker, *others = rows
+        # The kill needs a run that lasts a while: QA or QS, not the quick QR.
+        slow = next(row for row in others if row["order"][0] != "QR")
+        walk_a_session(stack, cert, walker)
+        kill_a_worker_mid_run(stack, cert, slow)
+        restart_redis_mid_run(stack, cert, next(row for row in others if row is not slow))
     print(json.dumps(stack.figures, indent=2))
     say("passed")
 
