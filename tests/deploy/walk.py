@@ -287,23 +287,14 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
     password = (stack.secrets / "redis_password").read_text().strip()
 
     def counted() -> int:
-        out = stack.run(
-            "exec",
-            "-T",
-            "-e",
-            f"REDISCLI_AUTH={password}",
-            "redis",
-            "redis-cli",
-            "-p",
-            PORTS["SASSLAB_REDIS_PORT"],
-            "--scan",
-            "--pattern",
-            "sasslab:limits:*:save:*",
-            capture=True,
-        )
-        return len(out.split())
+        """The saves counted against this participant in the limiter's window, as Redis keeps them."""
+        redis_cli = ["exec", "-T", "-e", f"REDISCLI_AUTH={password}", "redis", "redis-cli"]
+        redis_cli += ["-p", PORTS["SASSLAB_REDIS_PORT"]]
+        keys = stack.run(*redis_cli, "--scan", "--pattern", "sasslab:limits:*:save:*", capture=True).split()
+        return sum(int(stack.run(*redis_cli, "ZCARD", key, capture=True)) for key in keys)
 
     before = counted()
+    assert before >= 3, before
     run_id = start_run(bot, source, 4)
     time.sleep(1.5)  # the append-only file is synced every second
     started = time.monotonic()
@@ -312,13 +303,14 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
     assert saved.status_code == 200, saved.text
     end = events(bot, run_id)[-1][1]
     assert end["status"] == "succeeded", end
-    wait_until(lambda: counted() >= before, 30, "the limiter's keys after the restart")
+    # The restart's save adds one more; the earlier ones must still be there.
+    wait_until(lambda: counted() > before, 30, "the limiter's counts after the restart")
     after_restart = start_run(bot, source, 6)
     assert events(bot, after_restart)[-1][1]["status"] == "succeeded"
     stack.figures["redis_restart"] = {
         "run_in_flight": "succeeded",
-        "limit_keys_before": before,
-        "limit_keys_after": counted(),
+        "saves_counted_before": before,
+        "saves_counted_after": counted(),
         "new_run_after_restart": "succeeded",
         "seconds": round(time.monotonic() - started, 1),
     }
@@ -328,10 +320,15 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
 def scheduler_runs_once(stack: Stack) -> None:
     """Of the web processes, exactly one holds the deadline scheduler's lease."""
     holders = query(stack, "SELECT count(*) FROM pg_locks WHERE locktype = 'advisory' AND granted")
-    processes = stack.run("exec", "-T", "web", "sh", "-c", "ls /proc | grep -c '^[0-9]'", capture=True)
+    children_of_the_server = (
+        "import os; print(sum(open(f'/proc/{p}/stat').read().split()[3] == '1' "
+        "for p in os.listdir('/proc') if p.isdigit()))"
+    )
+    processes = stack.run("exec", "-T", "web", "python3", "-c", children_of_the_server, capture=True)
+    assert int(processes) == WEB_PROCESSES, processes
     assert holders == 1, holders
     stack.figures["scheduler_lease_holders"] = holders
-    stack.figures["web_container_processes"] = int(processes.strip())
+    stack.figures["web_processes"] = int(processes)
 
 
 def main() -> None:

@@ -211,12 +211,35 @@ def bubblewrap_works(bwrap: str) -> str | None:
     """None if bubblewrap can make its namespaces here, else why not."""
     if privileged() and not os.path.exists(SETPRIV):
         return f"{SETPRIV} (util-linux) is missing: as root the sandbox needs it to drop to a user"
-    probe = [bwrap, *namespace_args(), "--ro-bind", "/", "/", "--", *user_args(), "/bin/true"]
+    # The probe reads its own capability sets: a jail that starts but leaves the child some
+    # (setpriv without CAP_SETPCAP keeps the bounding set, quietly) is no jail.
+    status = ["/bin/grep", "^Cap", "/proc/self/status"]
+    probe = [bwrap, *namespace_args(), "--ro-bind", "/", "/", "--proc", "/proc", "--", *user_args(), *status]
     try:
         done = subprocess.run(probe, capture_output=True, text=True, timeout=30, check=False)
     except (OSError, subprocess.TimeoutExpired) as error:
         return str(error)
-    return None if done.returncode == 0 else (done.stderr.strip() or f"exit {done.returncode}")
+    if done.returncode != 0:
+        return done.stderr.strip() or f"exit {done.returncode}"
+    left = capabilities_left(done.stdout, bounding=privileged())
+    if left:
+        return (
+            f"the jailed child keeps capabilities ({', '.join(left)}); as root in a container the "
+            "worker needs CAP_SETPCAP, which setpriv uses to empty the child's bounding set"
+        )
+    return None
+
+
+def capabilities_left(status: str, bounding: bool) -> list[str]:
+    """The non-empty capability sets in a /proc/PID/status text (the bounding set only when
+    ``bounding``: in a user namespace of its own the child's is that namespace's, harmless)."""
+    checked = {"CapInh", "CapPrm", "CapEff", "CapAmb"} | ({"CapBnd"} if bounding else set())
+    left = []
+    for line in status.splitlines():
+        name, _, value = line.partition(":")
+        if name in checked and int(value.strip() or "0", 16):
+            left.append(f"{name} {value.strip()}")
+    return left
 
 
 def find_jail(allow_unsandboxed: bool | None = None) -> Jail:
