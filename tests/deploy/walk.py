@@ -320,8 +320,9 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
 def scheduler_runs_once(stack: Stack) -> None:
     """Of the web processes, exactly one holds the deadline scheduler's lease."""
     holders = query(stack, "SELECT count(*) FROM pg_locks WHERE locktype = 'advisory' AND granted")
+    # uvicorn's web processes are spawned by multiprocessing (beside its resource tracker).
     children_of_the_server = (
-        "import os; print(sum(open(f'/proc/{p}/stat').read().split()[3] == '1' "
+        "import os; print(sum(b'spawn_main' in open(f'/proc/{p}/cmdline', 'rb').read() "
         "for p in os.listdir('/proc') if p.isdigit()))"
     )
     processes = stack.run("exec", "-T", "web", "python3", "-c", children_of_the_server, capture=True)
