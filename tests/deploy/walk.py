@@ -320,10 +320,11 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
 def scheduler_runs_once(stack: Stack) -> None:
     """Of the web processes, exactly one holds the deadline scheduler's lease."""
     holders = query(stack, "SELECT count(*) FROM pg_locks WHERE locktype = 'advisory' AND granted")
-    # uvicorn's web processes are spawned by multiprocessing (beside its resource tracker).
+    # uvicorn's web processes are spawned by multiprocessing (beside its resource tracker);
+    # the check's own command line names spawn_main too.
     children_of_the_server = (
         "import os; print(sum(b'spawn_main' in open(f'/proc/{p}/cmdline', 'rb').read() "
-        "for p in os.listdir('/proc') if p.isdigit()))"
+        "for p in os.listdir('/proc') if p.isdigit() and int(p) != os.getpid()))"
     )
     processes = stack.run("exec", "-T", "web", "python3", "-c", children_of_the_server, capture=True)
     assert int(processes) == WEB_PROCESSES, processes
