@@ -290,12 +290,18 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
         """The saves counted against this participant in the limiter's window, as Redis keeps them."""
         redis_cli = ["exec", "-T", "-e", f"REDISCLI_AUTH={password}", "redis", "redis-cli"]
         redis_cli += ["-p", PORTS["SASSLAB_REDIS_PORT"]]
-        keys = stack.run(*redis_cli, "--scan", "--pattern", "sasslab:limits:*:save:*", capture=True).split()
+        pattern = f"sasslab:limits:*:save:*:participant:{participant_id}"
+        keys = stack.run(*redis_cli, "--scan", "--pattern", pattern, capture=True).split()
         return sum(int(stack.run(*redis_cli, "ZCARD", key, capture=True)) for key in keys)
 
-    before = counted()
-    assert before >= 3, before
     run_id = start_run(bot, source, 4)
+    participant_id = query(
+        stack,
+        "SELECT s.participant_id FROM runs r JOIN sessions s ON s.id = r.session_id WHERE r.id = :id",
+        id=run_id,
+    )
+    before = counted()
+    assert before == 3, before
     time.sleep(1.5)  # the append-only file is synced every second
     started = time.monotonic()
     stack.run("restart", "redis")
@@ -303,8 +309,9 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
     assert saved.status_code == 200, saved.text
     end = events(bot, run_id)[-1][1]
     assert end["status"] == "succeeded", end
-    # The restart's save adds one more; the earlier ones must still be there.
-    wait_until(lambda: counted() > before, 30, "the limiter's counts after the restart")
+    # The earlier saves must still be counted (the one made during the restart may have been
+    # counted in its process, if Redis was still loading).
+    wait_until(lambda: counted() >= before, 30, "the limiter's counts after the restart")
     after_restart = start_run(bot, source, 6)
     assert events(bot, after_restart)[-1][1]["status"] == "succeeded"
     stack.figures["redis_restart"] = {

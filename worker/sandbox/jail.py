@@ -252,7 +252,8 @@ def find_jail(allow_unsandboxed: bool | None = None) -> Jail:
         return Jail(bwrap)
     if allow_unsandboxed:
         return Jail(None)
+    remedy = "Install it (apt-get install bubblewrap)" if bwrap is None else "Give the worker what it lacks"
     raise SandboxUnavailable(
-        f"cannot sandbox participant code: {problem}. Install it (apt-get install bubblewrap), "
+        f"cannot sandbox participant code: {problem}. {remedy}, "
         f"or for development only set {UNSANDBOXED_SETTING}=1 to run participant code unjailed."
     )

@@ -7,7 +7,7 @@ import shutil
 import pytest
 
 from worker.sandbox import jail as jail_module
-from worker.sandbox.jail import bubblewrap_works, capabilities_left, privileged
+from worker.sandbox.jail import SandboxUnavailable, bubblewrap_works, capabilities_left, find_jail, privileged
 
 ROOT_STATUS = "CapInh:\t0000000000000000\nCapPrm:\t0000000000000000\nCapEff:\t0000000000000000\n"
 
@@ -53,3 +53,6 @@ def test_a_jail_whose_child_keeps_its_bounding_set_is_refused(monkeypatch: pytes
     assert bwrap is not None
     problem = bubblewrap_works(bwrap)
     assert problem is not None and "CapBnd" in problem and "CAP_SETPCAP" in problem
+    with pytest.raises(SandboxUnavailable) as refused:
+        find_jail(allow_unsandboxed=False)
+    assert "CAP_SETPCAP" in str(refused.value) and "apt-get" not in str(refused.value)
