@@ -184,22 +184,6 @@ def start_run(bot: Bot, source: str, seq: int) -> int:
     return run_id
 
 
-def events(bot: Bot, run_id: int) -> list[tuple[str, dict[str, Any]]]:
-    """A run's server-sent events through the proxy, until its end."""
-    received: list[tuple[str, dict[str, Any]]] = []
-    with bot.client.stream("GET", f"/api/runs/{run_id}/events", timeout=600) as response:
-        assert response.headers["content-type"].startswith("text/event-stream")
-        name = ""
-        for line in response.iter_lines():
-            if line.startswith("event: "):
-                name = line[7:]
-            elif line.startswith("data: "):
-                received.append((name, json.loads(line[6:])))
-                if name == "end":
-                    break
-    return received
-
-
 def source_for(row: dict[str, Any]) -> str:
     return (REFERENCE / GOOD[row["order"][0]]).read_text()
 
@@ -211,7 +195,7 @@ def walk_a_session(stack: Stack, cert: Path, row: dict[str, Any]) -> None:
     source = source_for(row)
     assert bot.api("POST", "/api/editor/save", {"source": source, "seq": 1}).status_code == 200
     run_id = start_run(bot, source, 2)
-    received = events(bot, run_id)
+    received = bot.run_events(run_id)
     batches = [data for name, data in received if name == "batch"]
     end = received[-1][1]
     assert end["status"] == "succeeded", end
@@ -264,7 +248,7 @@ def kill_a_worker_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
     killed_at = time.monotonic()
     subprocess.run(["docker", "kill", victim], capture_output=True, check=True)
     say(f"killed worker container {victim[:12]} running run {run_id}")
-    end = events(bot, run_id)[-1][1]
+    end = bot.run_events(run_id)[-1][1]
     assert end["status"] == "succeeded", end
     attempt = query(stack, "SELECT attempt FROM runs WHERE id = :id", id=run_id)
     redone_by = query(stack, "SELECT worker FROM runs WHERE id = :id", id=run_id)
@@ -307,13 +291,13 @@ def restart_redis_mid_run(stack: Stack, cert: Path, row: dict[str, Any]) -> None
     stack.run("restart", "redis")
     saved = bot.api("POST", "/api/editor/save", {"source": source, "seq": 5})
     assert saved.status_code == 200, saved.text
-    end = events(bot, run_id)[-1][1]
+    end = bot.run_events(run_id)[-1][1]
     assert end["status"] == "succeeded", end
     # The earlier saves must still be counted (the one made during the restart may have been
     # counted in its process, if Redis was still loading).
     wait_until(lambda: counted() >= before, 30, "the limiter's counts after the restart")
     after_restart = start_run(bot, source, 6)
-    assert events(bot, after_restart)[-1][1]["status"] == "succeeded"
+    assert bot.run_events(after_restart)[-1][1]["status"] == "succeeded"
     stack.figures["redis_restart"] = {
         "run_in_flight": "succeeded",
         "saves_counted_before": before,

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterator
 from datetime import timedelta
 from pathlib import Path
-from typing import Any
 
 import pytest
 from sqlalchemy import select
@@ -36,22 +34,6 @@ def group(tmp_path: Path, database_url: str, monkeypatch: pytest.MonkeyPatch) ->
     with cluster(tmp_path, database_url, None, monkeypatch) as running:
         running.start_worker(concurrency=1)
         yield running
-
-
-def events_of(bot: Bot, run_id: int) -> list[tuple[str, dict[str, Any]]]:
-    """Read a run's server-sent events until its end."""
-    received = []
-    with bot.client.stream("GET", f"/api/runs/{run_id}/events", timeout=300) as response:
-        assert response.headers["content-type"].startswith("text/event-stream")
-        name = ""
-        for line in response.iter_lines():
-            if line.startswith("event: "):
-                name = line[7:]
-            elif line.startswith("data: "):
-                received.append((name, json.loads(line[6:])))
-                if name == "end":
-                    break
-    return received
 
 
 def failing_source(condition: str) -> str:
@@ -91,10 +73,10 @@ def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> N
     assert syntax["run_id"] is None and syntax["error"]["kind"] == "syntax"
     assert syntax["error"]["line"] == good.count("\n") + 2
     failing = bot.api("POST", "/api/editor/run", {"source": failing_source(order[0]), "seq": 3}).json()
-    end = events_of(bot, failing["run_id"])[-1][1]
+    end = bot.run_events(failing["run_id"])[-1][1]
     assert end["status"] == "failed" and end["error"]["kind"] == "exception" and end["error"]["line"] == 3
     run_id = bot.api("POST", "/api/editor/run", {"source": good, "seq": 4}).json()["run_id"]
-    received = events_of(bot, run_id)
+    received = bot.run_events(run_id)
     points = [data for name, data in received if name == "batch"]
     assert [p["games"] for p in points] == list(range(100, 100_001, 100))
     assert all(math.isfinite(p["score"]) and p["score"] >= 1 for p in points)
