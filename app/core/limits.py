@@ -71,14 +71,15 @@ class RateLimiter:
 
     def hit(self, key: str) -> float | None:
         """Count one event; None if allowed, else the seconds until one would be."""
-        return self._count(key, record=True)
+        return self.count(key, record=True)
 
     def blocked(self, key: str) -> float | None:
         """Without counting anything: None if an event would be allowed, else the seconds until one
         would be (for limits that count failures only, recorded with ``hit`` once one fails)."""
-        return self._count(key, record=False)
+        return self.count(key, record=False)
 
-    def _count(self, key: str, record: bool) -> float | None:
+    def count(self, key: str, record: bool) -> float | None:
+        """``hit`` when ``record``, else ``blocked``."""
         now = time.monotonic()
         with self._lock:
             events = self._events.setdefault(key, deque())
@@ -149,19 +150,19 @@ class RedisRateLimiter:
 
     def hit(self, key: str) -> float | None:
         """Count one event; None if allowed, else the seconds until one would be."""
-        try:
-            return self.limits.count(self.name, self.limit, self.window, key, record=True)
-        except redis.RedisError as error:
-            self.limits.warn(error)
-            return self.fallback.hit(key)
+        return self.count(key, record=True)
 
     def blocked(self, key: str) -> float | None:
         """None if an event would be allowed, else the seconds until one would be; counts nothing."""
+        return self.count(key, record=False)
+
+    def count(self, key: str, record: bool) -> float | None:
+        """``hit`` when ``record``, else ``blocked``: in Redis, or here while Redis fails."""
         try:
-            return self.limits.count(self.name, self.limit, self.window, key, record=False)
+            return self.limits.count(self.name, self.limit, self.window, key, record)
         except redis.RedisError as error:
             self.limits.warn(error)
-            return self.fallback.blocked(key)
+            return self.fallback.count(key, record)
 
 
 def namespace(settings: Settings) -> str:

@@ -24,10 +24,9 @@ import httpx
 from sqlalchemy import create_engine, text
 
 from app.core.db import PROJECT_ROOT
+from tests.fixtures.submissions import good_pursuit_source
 from tests.fixtures.web import Bot
 
-REFERENCE = PROJECT_ROOT / "study_assets" / "reference" / "pursuit"
-GOOD = {"QA": "qa_relative.py", "QR": "qr_toward_prey.py", "QS": "qs_symmetry.py"}
 PROJECT = "sasslabtest"
 PORTS = {
     "SASSLAB_HTTPS_PORT": "8443",
@@ -185,7 +184,7 @@ def start_run(bot: Bot, source: str, seq: int) -> int:
 
 
 def source_for(row: dict[str, Any]) -> str:
-    return (REFERENCE / GOOD[row["order"][0]]).read_text()
+    return good_pursuit_source(row["order"][0])
 
 
 def walk_a_session(stack: Stack, cert: Path, row: dict[str, Any]) -> None:

@@ -14,12 +14,10 @@ from app.core.db import utcnow
 from app.main import sweep_deadlines
 from app.models import StudySession, Submission, TlxResponse
 from tests.fixtures.cluster import Cluster, cluster
-from tests.fixtures.submissions import open_next_session
+from tests.fixtures.submissions import good_pursuit_source, open_next_session
 from tests.fixtures.web import Bot, enrol_committed, load_bundled, make_app, web_settings
 
 pytestmark = [pytest.mark.integration, pytest.mark.db, pytest.mark.sandbox]
-REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"
-GOOD = {"QA": "qa_relative.py", "QR": "qr_toward_prey.py", "QS": "qs_symmetry.py"}
 FAILS_AT_LINE_3 = "def {name}(*args):\n    values = [1, 2]\n    return values[5]\n"
 FUNCTIONS = {
     "QA": "abstract(state)",
@@ -65,7 +63,7 @@ def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> N
     bot.submit("/s/tutorial")
     data = bot.editor_data()
     assert data["session"]["condition"] == order[0] and data["lower_is_better"] is True
-    good = (REFERENCE / GOOD[order[0]]).read_text()
+    good = good_pursuit_source(order[0])
     assert bot.api("POST", "/api/editor/save", {"source": good, "seq": 1}).status_code == 200
     bot.open("/s/editor")
     assert bot.path == "/s/editor" and bot.editor_data()["source"] == good

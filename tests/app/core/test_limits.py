@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import secrets
-import shutil
 import socket
 import time
 from collections.abc import Callable, Iterator
@@ -30,9 +29,6 @@ from app.core.limits import (
 from tests.fixtures.cluster import Redis
 from tests.fixtures.web import Bot, make_app, web_settings
 
-REDIS_URL = "redis://127.0.0.1:6379/9"
-"""The local server; db 0 is the other tests' broker, and each test keeps to its own namespace."""
-
 MakeLimiter = Callable[[int, float], Limiter]
 
 
@@ -47,14 +43,19 @@ def forget(client: redis.Redis, space: str) -> None:
         client.delete(name)
 
 
+@pytest.fixture(scope="module")
+def redis_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A private redis-server for this module; each test keeps to its own namespace in it."""
+    server = Redis(tmp_path_factory.mktemp("redis"))
+    server.start()
+    yield server.url
+    server.stop()
+
+
 @pytest.fixture
-def client() -> Iterator[redis.Redis]:
-    """A client of the local Redis, on this module's database."""
-    connection = redis.Redis.from_url(REDIS_URL)
-    try:
-        connection.ping()
-    except redis.ConnectionError:
-        pytest.skip("no redis-server at 127.0.0.1:6379")
+def client(redis_url: str) -> Iterator[redis.Redis]:
+    """A client of the module's Redis."""
+    connection = redis.Redis.from_url(redis_url)
     yield connection
     connection.close()
 
@@ -68,12 +69,12 @@ def secret(client: redis.Redis) -> Iterator[str]:
 
 
 @pytest.fixture
-def shared(secret: str) -> Iterator[Callable[[str], RedisLimits]]:
+def shared(secret: str, redis_url: str) -> Iterator[Callable[[str], RedisLimits]]:
     """Make a process's Redis for its limits, as a platform whose secret key is given would."""
     made: list[RedisLimits] = []
 
     def make(key: str = secret) -> RedisLimits:
-        made.append(RedisLimits(REDIS_URL, namespace_of(key)))
+        made.append(RedisLimits(redis_url, namespace_of(key)))
         return made[-1]
 
     yield make
@@ -146,7 +147,6 @@ def test_counts_live_under_the_platforms_namespace_and_expire(
     assert not client.exists(name.replace(":7", ":8")), "a check leaves nothing behind"
 
 
-@pytest.mark.skipif(shutil.which("redis-server") is None, reason="redis-server is not installed")
 def test_with_redis_gone_limits_are_counted_in_the_process_with_one_warning(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
@@ -189,11 +189,11 @@ def test_an_app_without_redis_counts_in_its_process(tmp_path: Path) -> None:
 
 @pytest.mark.db
 def test_two_apps_on_one_redis_and_secret_key_share_the_sign_in_limit(
-    engine: Engine, db: Session, tmp_path: Path, secret: str, client: redis.Redis
+    engine: Engine, db: Session, tmp_path: Path, secret: str, client: redis.Redis, redis_url: str
 ) -> None:
     def app(name: str, key: str) -> FastAPI:
         settings = web_settings(
-            str(tmp_path / name), REDIS_URL=REDIS_URL, SASSLAB_SECRET_KEY=key, JOINS_PER_MINUTE="3"
+            str(tmp_path / name), REDIS_URL=redis_url, SASSLAB_SECRET_KEY=key, JOINS_PER_MINUTE="3"
         )
         return make_app(settings, make_session_factory(engine))
 
