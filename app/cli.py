@@ -343,6 +343,17 @@ def warm() -> None:
     type=click.IntRange(1, 50),
     help="With --evaluation-scale: repetitions per agent.",
 )
+@click.option(
+    "--references",
+    is_flag=True,
+    help="Instead: every reference agent's participant test (the wait a participant sees).",
+)
+@click.option(
+    "--against", metavar="REV", help="With --references: also time git revision REV, in the same run."
+)
+@click.option(
+    "--python-hooks", is_flag=True, help="With --references: also with the functions kept in Python."
+)
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path))
 def bench(
     quick: bool,
@@ -358,9 +369,17 @@ def bench(
     split: bool,
     evaluation_scale: bool,
     repetitions: int,
+    references: bool,
+    against: str | None,
+    python_hooks: bool,
     json_path: Path | None,
 ) -> None:
     """Benchmark the engine against the pure-Python reference (or the sandbox), in one run."""
+    if references:
+        from benchmarks.references import run_reference_benchmarks
+
+        write_json(json_path, run_reference_benchmarks(against, python_hooks, log=console.print))
+        return
     if evaluation_scale:
         from benchmarks.evaluation_scale import run_evaluation_scale
 

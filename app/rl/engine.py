@@ -18,6 +18,7 @@ from app.rl.agents.kernels import (
     CALLBACK_SLOTS,
     CB_SHAPING,
     CB_SIMILAR,
+    CB_TILES,
     CONFIG_SLOTS,
     FAILED,
     GROW,
@@ -28,8 +29,10 @@ from app.rl.agents.kernels import (
 )
 from app.rl.agents.tables import (
     ABSTRACT,
+    FAULT,
     FAULT_ACTION,
     FAULT_CALLBACK,
+    FAULT_FAILED,
     FAULT_NEXT_STATE,
     FAULT_STATE,
     MAX_PAIRS,
@@ -75,6 +78,7 @@ class Bridge:
         self.error: HookError | None = None
         self.abstract_ids: dict[Hashable, int] = {}
         self.tile_ids: dict[Hashable, int] = {}
+        self.tile_table = native.tile_table() if native else None  # the compiled tiles' numbering
         self.callbacks = {
             "abstract": ABSTRACT_CB(self._guard(self.abstract, -1)),
             "tiles": TILES_CB(self._guard(self.tiles, -1)),
@@ -94,11 +98,19 @@ class Bridge:
             return self.error
         which = int(fault[FAULT_CALLBACK])
         s, a, s2 = int(fault[FAULT_STATE]), int(fault[FAULT_ACTION]), int(fault[FAULT_NEXT_STATE])
+        return self._reproduce(which, s, a, s2)
+
+    def _reproduce(self, which: int, s: int, a: int, s2: int) -> HookError:
+        """The participant's error, from calling the Python form of a failed compiled callback."""
         try:
+            if which == CB_TILES and self.tile_table is not None and self.tile_table.full:
+                raise self._too_many_tiles()
             if which == CB_SHAPING:
                 self.shaping(s, a, s2)
             elif which == CB_SIMILAR:
                 self.similar(s, a)
+            elif which == CB_TILES:
+                self.tiles(s)
         except HookError as error:
             return error
         return HookError(
@@ -142,15 +154,36 @@ class Bridge:
             )
         rows = {self.tile_ids.setdefault(key, len(self.tile_ids)) for key in keys}
         if len(self.tile_ids) > TILE_CAPACITY:
-            raise HookError(
-                "limit",
-                f"tiles used more than {TILE_CAPACITY} distinct tiles",
-                "tiles",
-                self._hooks()._def_line("tiles"),
-            )
+            raise self._too_many_tiles()
         for i, row in enumerate(sorted(rows)):
             self.scratch_key[i] = row
         return len(rows)
+
+    def tile_rows(self, s: int) -> list[int]:
+        """The weight rows of state index ``s``, numbered as the compiled loop numbers them."""
+        count = self.tiles(s) if self.tile_table is None else self._compiled_tiles(s)
+        return [int(row) for row in self.scratch_key[:count]]
+
+    def _compiled_tiles(self, s: int) -> int:
+        """The compiled tiles' count for ``s`` (rows in the scratch buffer), called from Python."""
+        assert self.native is not None and self.tile_table is not None
+        self.tile_table.activate()
+        with FaultWatch():
+            count = int(self.native.calls["tiles"](s))
+            failed = bool(FAULT[FAULT_FAILED])
+        if failed or count < 0:
+            raise self._reproduce(CB_TILES, s, 0, 0)
+        return count
+
+    def _too_many_tiles(self) -> HookError:
+        """The error of a tiles function that used more tiles than a run may have."""
+        line = self._hooks()._def_line("tiles")
+        return HookError("limit", f"tiles used more than {TILE_CAPACITY} distinct tiles", "tiles", line)
+
+    def activate(self) -> None:
+        """Point the compiled callbacks at this bridge's own state, before the loop runs."""
+        if self.tile_table is not None:
+            self.tile_table.activate()
 
     def shaping(self, s: int, a: int, s2: int) -> float:
         """The shaping reward of a transition given by state indices."""
@@ -201,9 +234,17 @@ def native_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
 
 
 SMALL_PAIR_SPACE = 1 << 20
-"""Below this many (state, action) pairs the similar pairs are cached even when compiled:
-the whole cache stays in the CPU's caches (Soccer: 40,960 pairs), so a lookup is cheaper
-than the call; above it (Pursuit: 11.6 M) a lookup misses and the call is cheaper."""
+"""Below this many (state, action) pairs the participant's functions stay in Python: each
+distinct input is asked once and cached, and the whole cache stays in the CPU's caches
+(Soccer: 40,960 pairs, a test asks about 1,000-3,000 of them, some 0.05 s), while compiling
+them costs 0.3-1 s of the participant's wait. Above it (Pursuit: 11.6 M) millions of inputs
+are asked, and the compiled functions are called every time instead of cached: a lookup
+would miss the CPU's caches, and the call is cheaper."""
+
+
+def worth_compiling(domain: DomainSpec) -> bool:
+    """Whether the domain's hooks are asked often enough to be worth compiling."""
+    return domain.n_states * domain.n_actions > SMALL_PAIR_SPACE
 
 
 class Trainer:
@@ -226,19 +267,14 @@ class Trainer:
         self.rng = rng
         mode = feature_mode(spec)
         features = spec.features
-        native = native_hooks(hooks, domain) if hooks and compiled_hooks else None
+        compile_them = hooks is not None and compiled_hooks and worth_compiling(domain)
+        native = native_hooks(hooks, domain) if hooks and compile_them else None
         compiled = native.addresses if native else {}
         # Compiled hooks are called every time instead of cached (similar only in RAW mode,
-        # where no other callback can clobber the scratch buffers before the answer is used,
-        # and only in large spaces).
+        # where no other callback can clobber the scratch buffers before the answer is used).
         # ``memoise`` keeps every answer, so that the cache is the whole record of the hooks.
         direct_shaping = "shaping" in compiled and not memoise
-        direct_similar = (
-            "similar" in compiled
-            and not memoise
-            and mode == RAW
-            and domain.n_states * domain.n_actions > SMALL_PAIR_SPACE
-        )
+        direct_similar = "similar" in compiled and not memoise and mode == RAW
         self.cache = cache or new_cache(
             domain.n_states,
             mode,
@@ -286,6 +322,7 @@ class Trainer:
         results = np.zeros(n_games, dtype=np.int64)
         done = 0
         self.ep[self.in_game] = 0  # a batch starts a fresh game
+        self.bridge.activate()
         while done < n_games:
             with FaultWatch():
                 status, ended = self._kernel(n_games - done, learning, results[done:])

@@ -30,13 +30,15 @@ import numba as nb
 import numpy as np
 from numba import types as nbt
 
+from app.rl.agents.callbacks import as_float64_pointer, as_int64_pointer
 from app.rl.agents.jit import loop
 from app.rl.agents.tables import FAULT, FAULT_FAILED, MAX_PAIRS, SCRATCH_KEY, SCRATCH_SIGMA
 from app.rl.domains import pursuit, soccer
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import Hooks, pair_keys
+from app.rl.native_tiles import TileTable, key_type, tiles_wrapper
 
-NATIVE_HOOKS = ("shaping", "similar")
+NATIVE_HOOKS = ("shaping", "similar", "tiles")
 SAMPLE = 64
 DOMAIN_MODULES = {soccer.__name__, pursuit.__name__}
 
@@ -56,6 +58,13 @@ class NativeHooks:
     addresses: dict[str, int] = field(default_factory=dict)
     reasons: dict[str, str] = field(default_factory=dict)
     keep: list[Any] = field(default_factory=list)
+    calls: dict[str, Any] = field(default_factory=dict)  # each compiled hook, callable from Python
+    tile_width: int = 0  # the compiled tiles' key width
+    tile_block: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=np.int64))
+
+    def tile_table(self) -> TileTable | None:
+        """A fresh numbering of tile keys for one trainer, if ``tiles`` is compiled."""
+        return TileTable(self.tile_width, self.tile_block) if "tiles" in self.addresses else None
 
 
 def compile_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
@@ -65,18 +74,19 @@ def compile_hooks(hooks: Hooks, domain: DomainSpec) -> NativeHooks:
         if not hooks.has(name):
             continue
         try:
-            wrapper = build_wrapper(name, hooks, domain)
-            check_against_python(name, wrapper, hooks, domain)
+            wrapper = build_wrapper(name, hooks, domain, native)
+            check_against_python(name, wrapper, hooks, domain, native)
         except Exception as error:
             first_line = next(iter(str(error).splitlines()), "")
             native.reasons[name] = f"{type(error).__name__}: {first_line[:200]}"
             continue
         native.addresses[name] = wrapper.address
+        native.calls[name] = wrapper.ctypes
         native.keep.append(wrapper)
     return native
 
 
-def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec) -> Any:
+def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec, native: NativeHooks) -> Any:
     """The numba cfunc for hook ``name`` (compiles the participant's code)."""
     function = hooks.function(name)
     if name == "similar" and isinstance(function, types.FunctionType):
@@ -85,6 +95,9 @@ def build_wrapper(name: str, hooks: Hooks, domain: DomainSpec) -> Any:
     codec = NATIVE_CODECS[domain.id]
     if name == "shaping":
         return shaping_wrapper(jitted, codec.decode)
+    if name == "tiles":
+        native.tile_width, keyed = key_type(jitted, nb.typeof(domain.decode(0)))
+        return tiles_wrapper(keyed, codec.decode, native.tile_width, native.tile_block)
     return similar_wrapper(jitted, codec.decode, codec.encode, codec.valid, domain.n_actions)
 
 
@@ -211,25 +224,13 @@ def add_pair(keys: Any, sigmas: Any, n: int, key: int, sigma: float) -> int:
     return n + 1
 
 
-def _pointer_intrinsic(dtype: Any) -> Any:
-    """An intrinsic turning an int64 address into a typed pointer."""
-
-    @nb.extending.intrinsic
-    def as_pointer(typingctx: Any, address: Any) -> Any:
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-
-        return nbt.CPointer(dtype)(nbt.int64), codegen
-
-    return as_pointer
-
-
-as_int64_pointer = _pointer_intrinsic(nbt.int64)
-as_float64_pointer = _pointer_intrinsic(nbt.float64)
-
-
-def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSpec) -> None:
+def check_against_python(
+    name: str, wrapper: Any, hooks: Hooks, domain: DomainSpec, native: NativeHooks
+) -> None:
     """Raise unless the compiled hook answers like the Python one on a sample of inputs."""
+    if name == "tiles":
+        check_tiles(wrapper, hooks, domain, native)
+        return
     rng = np.random.default_rng(12345)
     call = wrapper.ctypes
     for _ in range(SAMPLE):
@@ -252,6 +253,26 @@ def check_against_python(name: str, wrapper: Any, hooks: Hooks, domain: DomainSp
             got = {int(SCRATCH_KEY[i]): float(SCRATCH_SIGMA[i]) for i in range(native)}
             if native < 0 or got != expected_pairs:
                 raise ValueError("compiled similar disagrees with Python")
+    hooks.calls = 0
+
+
+def check_tiles(wrapper: Any, hooks: Hooks, domain: DomainSpec, native: NativeHooks) -> None:
+    """Raise unless the compiled tiles number a sample of states' keys as the Python bridge does."""
+    table = TileTable(native.tile_width, native.tile_block)  # alive while the wrapper writes to it
+    table.activate()
+    numbering: dict[Any, int] = {}
+    rng = np.random.default_rng(12345)
+    for _ in range(SAMPLE):
+        s = int(rng.integers(domain.n_states))
+        with FaultWatch():
+            n = wrapper.ctypes(s)
+            faulted = bool(FAULT[FAULT_FAILED])
+        if faulted or n < 0:
+            raise ValueError("the compiled function failed on a sample input")
+        keys = hooks.tiles(domain.decode(s))
+        expected = sorted({numbering.setdefault(key, len(numbering)) for key in keys})
+        if [int(row) for row in SCRATCH_KEY[:n]] != expected:
+            raise ValueError("compiled tiles disagree with Python")
     hooks.calls = 0
 
 

@@ -95,8 +95,7 @@ class GreedyPolicy:
         if offset != EMPTY:
             count = int(cache.tile_pool[offset])
             return [int(r) for r in cache.tile_pool[offset + 1 : offset + 1 + count]]
-        count = bridge.tiles(s)
-        return [int(r) for r in cache.scratch_key[:count]]
+        return bridge.tile_rows(s)
 
     def act(self, learner: int, state: tuple[int, ...], rng: np.random.Generator) -> int:
         """The greedy action; ties as the domain breaks them (first, or at random)."""

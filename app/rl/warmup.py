@@ -10,7 +10,7 @@ from app.rl.agents.config import AgentSpec
 from app.rl.agents.jit import cache_dir
 from app.rl.agents.tables import RAW, grown, new_cache
 from app.rl.domains.registry import DOMAINS
-from app.rl.engine import Trainer
+from app.rl.engine import Trainer, worth_compiling
 from app.rl.hooks import load_hooks
 from app.rl.native import compile_hooks
 
@@ -51,11 +51,14 @@ def mark_warm() -> None:
 
 
 def warm_native() -> None:
-    """Compile the cached parts of the participant-function compiler (codecs, pair store)."""
+    """Compile the cached parts of the participant-function compiler (codecs, pair store,
+    tile numbering) for the domains whose hooks are compiled."""
     for domain in DOMAINS.values():
-        source = WARM_SOURCE.format(state=", ".join(["0"] * (5 if domain.name == "soccer" else 4)))
-        hooks = load_hooks(source, "QRS", domain.rules)
-        compile_hooks(hooks, domain)
+        if not worth_compiling(domain):
+            continue
+        source = WARM_SOURCE.format(state=", ".join(["0"] * len(domain.decode(0))))
+        compile_hooks(load_hooks(source, "QRS", domain.rules), domain)
+        compile_hooks(load_hooks(WARM_TILES, "QA", domain.rules, tile_coding=True), domain)
 
 
 WARM_SOURCE = """
@@ -67,4 +70,10 @@ def similar(state, action):
     if action == 4:
         return []  # compiles the typed empty list's factory (native.EMPTY_PAIRS)
     return [(state, action, 0.5), (({state}), 0, 0.25)]
+"""
+
+
+WARM_TILES = """
+def tiles(state):
+    return [(0, state[0] // 4), (1, state[1] // 4)]
 """

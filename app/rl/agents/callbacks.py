@@ -71,3 +71,20 @@ def prefetch_row(typingctx: Any, table: Any, row: Any) -> Any:
         return context.get_dummy_value()
 
     return types.void(table, types.int64), codegen
+
+
+def _pointer_intrinsic(dtype: Any) -> Any:
+    """An intrinsic turning an int64 address into a typed pointer."""
+
+    @intrinsic
+    def as_pointer(typingctx: Any, address: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return types.CPointer(dtype)(types.int64), codegen
+
+    return as_pointer
+
+
+as_int64_pointer = _pointer_intrinsic(types.int64)
+as_float64_pointer = _pointer_intrinsic(types.float64)

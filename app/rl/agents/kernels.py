@@ -106,7 +106,8 @@ def active_rows(cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
     off = cache.tile_off[s]
     if off == EMPTY:
         n = call_i1(cbs[CB_TILES], s)
-        if n < 0:
+        if n < 0 or cache.fault[FAULT_FAILED]:
+            record_fault(cache, CB_TILES, s, 0, 0)
             return -1
         off = cache.used[USED_TILES]
         cache.tile_pool[off] = n
@@ -131,11 +132,14 @@ def values(learner, cache, cfg, s, vals, rows, cbs):  # type: ignore[no-untyped-
     n = active_rows(cache, cfg, s, rows, cbs)
     if n < 0:
         return FAILED
-    for a in range(cfg[C_ACTIONS]):
-        total = 0.0
-        for i in range(n):
-            total += q[rows[i], a]
-        vals[a] = total
+    n_actions = cfg[C_ACTIONS]
+    for a in range(n_actions):
+        vals[a] = 0.0
+    # Row by row (each row's actions are adjacent); each vals[a] still sums rows in order.
+    for i in range(n):
+        row = rows[i]
+        for a in range(n_actions):
+            vals[a] += q[row, a]
     return OK
 
 
@@ -158,8 +162,8 @@ def weight(learner, cache, cfg, s, a, rows, cbs):  # type: ignore[no-untyped-def
 
 
 @hot
-def best_value(learner, cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-def]
-    """max_a Q(s, a), or NaN if a hook failed."""
+def best_value(learner, cache, cfg, s, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """max_a Q(s, a), or NaN if a hook failed; ``vals`` is scratch."""
     q = learner.q
     n_actions = cfg[C_ACTIONS]
     if cfg[C_MODE] == RAW:
@@ -167,15 +171,11 @@ def best_value(learner, cache, cfg, s, rows, cbs):  # type: ignore[no-untyped-de
         for a in range(1, n_actions):
             best = max(best, q[s, a])
         return best
-    n = active_rows(cache, cfg, s, rows, cbs)
-    if n < 0:
+    if values(learner, cache, cfg, s, vals, rows, cbs) != OK:
         return math.nan
     best = -math.inf
     for a in range(n_actions):
-        total = 0.0
-        for i in range(n):
-            total += q[rows[i], a]
-        best = max(best, total)
+        best = max(best, vals[a])
     return best
 
 
@@ -319,13 +319,14 @@ def mark_traces(learner, cache, cfg, s, a, e, rows, cbs):  # type: ignore[no-unt
 
 
 @hot
-def apply_traces(learner, cfg, step):  # type: ignore[no-untyped-def]
-    """w += step * e for every traced weight."""
-    n_actions = cfg[C_ACTIONS]
-    q = learner.q
+def apply_traces(learner, step):  # type: ignore[no-untyped-def]
+    """w += step * e for every traced weight.
+
+    The flat view saves two integer divisions per trace; tile coding keeps thousands alive.
+    """
+    flat_q = learner.flat_q
     for i in range(learner.counters[LIVE_TRACES]):
-        flat = learner.tr_index[i]
-        q[flat // n_actions, flat % n_actions] += step * learner.tr_e[i]
+        flat_q[learner.tr_index[i]] += step * learner.tr_e[i]
     learner.counters[WEIGHT_UPDATES] += learner.counters[LIVE_TRACES]
 
 
@@ -337,9 +338,10 @@ def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
         flat = learner.tr_index[i]
         e = learner.tr_e[i] * factor
         if e >= cutoff and factor > 0.0:
-            learner.tr_index[kept] = flat
             learner.tr_e[kept] = e
-            learner.tr_pos[flat] = kept
+            if kept != i:  # a trace that stays where it is keeps its position: no random write
+                learner.tr_index[kept] = flat
+                learner.tr_pos[flat] = kept
             kept += 1
         else:
             learner.tr_pos[flat] = EMPTY
@@ -357,7 +359,7 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
     q_sa = weight(learner, cache, cfg, s, a, rows, cbs)
     target = reward
     if not terminal:
-        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, rows, cbs)
+        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, vals, rows, cbs)
     if math.isnan(target + q_sa):
         return FAILED
     delta = target - q_sa
@@ -386,7 +388,7 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
             if status != OK:
                 return FAILED
     if traced:
-        apply_traces(learner, cfg, alpha * delta)
+        apply_traces(learner, alpha * delta)
     return OK
 
 

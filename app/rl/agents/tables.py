@@ -54,6 +54,7 @@ class Learner(NamedTuple):
     """One learner's weights and eligibility traces."""
 
     q: np.ndarray  # float64 [rows, actions]
+    flat_q: np.ndarray  # the same weights as one row (index row * actions + action)
     tr_index: np.ndarray  # int64 [TRACE_CAPACITY]: flat weight index row * actions + action
     tr_e: np.ndarray  # float64 [TRACE_CAPACITY]
     tr_pos: np.ndarray  # int32 [rows * actions]: position in tr_index, or -1
@@ -109,8 +110,10 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
     """Weights set to q_init; trace arrays only when the learner uses traces."""
     traced = config.lam > 0
     capacity = TRACE_CAPACITY if traced else 1
+    q = big_array((rows, actions), np.float64, config.q_init)
     return Learner(
-        q=big_array((rows, actions), np.float64, config.q_init),
+        q=q,
+        flat_q=q.reshape(-1),
         tr_index=np.zeros(capacity, dtype=np.int64),
         tr_e=np.zeros(capacity, dtype=np.float64),
         tr_pos=big_array((rows * actions if traced else 1,), np.int32, EMPTY),

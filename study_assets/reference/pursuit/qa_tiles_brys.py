@@ -19,18 +19,21 @@ Keys look like (tiling, i1, i2, i3, i4), with i the tile index in each dimension
 import math
 
 TILINGS = 32
-TILE_WIDTH = 10.0               # cells per tile, i.e. the tilings are over (delta / 10)
-DISPLACEMENT = (1, 3, 5, 7)     # offset step of each dimension, in 1/32 of a tile
+TILE_WIDTH = 10.0  # cells per tile, i.e. the tilings are over (delta / 10)
+DISPLACEMENT = (1, 3, 5, 7)  # offset step of each dimension, in 1/32 of a tile
+
+
+def tile(delta, tiling, step):
+    """The tile that one delta falls in, along its dimension, in one tiling."""
+    offset = (tiling * step % TILINGS) / TILINGS
+    return math.floor(delta / TILE_WIDTH + offset)
 
 
 def tiles(state):
     """The 32 active tiles of the state: one (tiling, i1, i2, i3, i4) key per tiling."""
-    scaled = [value / TILE_WIDTH for value in state]
-    keys = []
-    for tiling in range(TILINGS):
-        key = [tiling]
-        for value, step in zip(scaled, DISPLACEMENT):
-            offset = (tiling * step % TILINGS) / TILINGS
-            key.append(math.floor(value + offset))
-        keys.append(tuple(key))
-    return keys
+    d1, d2, d3, d4 = state
+    s1, s2, s3, s4 = DISPLACEMENT
+    return [
+        (tiling, tile(d1, tiling, s1), tile(d2, tiling, s2), tile(d3, tiling, s3), tile(d4, tiling, s4))
+        for tiling in range(TILINGS)
+    ]
