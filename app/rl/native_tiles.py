@@ -27,6 +27,8 @@ SLOTS = 2 * TILE_CAPACITY
 """Hash slots: at most half full, since more than TILE_CAPACITY keys is an error."""
 BLOCK_KEYS, BLOCK_ROWS, BLOCK_COUNT = 0, 1, 2
 FULL = -2
+KEY_SCRATCH = np.zeros(MAX_KEY_WIDTH, dtype=np.int64)
+"""The key being numbered, copied out of its tuple (one per process, like SCRATCH_KEY)."""
 """What the callback answers when a new key would pass TILE_CAPACITY (no fault raised)."""
 
 
@@ -86,6 +88,7 @@ def tiles_wrapper(jitted: Any, decode: Any, width: int, block: np.ndarray) -> An
     """int64 tiles(int64 s): the state's sorted distinct rows into the scratch buffer; their
     count, -1 for a list the Python bridge would refuse, FULL past TILE_CAPACITY keys."""
     block_address, out_address = block.ctypes.data, SCRATCH_KEY.ctypes.data
+    key_address = KEY_SCRATCH.ctypes.data
 
     @nb.cfunc(nbt.int64(nbt.int64), error_model="numpy")
     def wrapper(s: int) -> int:
@@ -94,12 +97,15 @@ def tiles_wrapper(jitted: Any, decode: Any, width: int, block: np.ndarray) -> An
         rows = nb.carray(as_int64_pointer(addresses[BLOCK_ROWS]), SLOTS)
         count = nb.carray(as_int64_pointer(addresses[BLOCK_COUNT]), 1)
         out = nb.carray(as_int64_pointer(out_address), MAX_TILES)
+        buffer = nb.carray(as_int64_pointer(key_address), MAX_KEY_WIDTH)
         found = jitted(decode(s))
         if len(found) == 0 or len(found) > MAX_TILES:
             return -1
         n = 0
         for key in found:
-            row = row_of(keys, rows, count, key, width)
+            for j in range(width):  # one signature of row_of for every key type: it is cached
+                buffer[j] = key[j]
+            row = row_of(keys, rows, count, buffer, width)
             if row < 0:
                 return FULL
             n = insert_sorted(out, n, row)

@@ -291,7 +291,12 @@ def add_to(learner, cache, cfg, s, a, amount, rows, cbs):  # type: ignore[no-unt
 @hot
 def set_trace(learner, cfg, row, a, e):  # type: ignore[no-untyped-def]
     """Raise the trace of weight (row, a) to at least ``e`` (replacing traces)."""
-    flat = row * cfg[C_ACTIONS] + a
+    return set_flat_trace(learner, row * cfg[C_ACTIONS] + a, e)
+
+
+@hot
+def set_flat_trace(learner, flat, e):  # type: ignore[no-untyped-def]
+    """Raise the trace of the weight at flat index ``flat`` to at least ``e``."""
     pos = learner.tr_pos[flat]
     if pos == EMPTY:
         pos = learner.counters[LIVE_TRACES]
@@ -374,9 +379,8 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
         keys, sigmas, off, n = similar_pairs(cache, cfg, s, a, cbs)
         if n < 0:
             return FAILED
-        if cfg[C_MODE] == RAW:  # the pairs' rows are far apart: let their loads overlap
-            for j in range(off, off + n):
-                prefetch_row(learner.q, keys[j] // n_actions)
+        if cfg[C_MODE] == RAW:
+            return spread_raw(learner, keys, sigmas, off, n, alpha, delta, traced)
         for j in range(off, off + n):
             s3 = keys[j] // n_actions
             a3 = keys[j] % n_actions
@@ -387,6 +391,28 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
                 status = add_to(learner, cache, cfg, s3, a3, alpha * sigma * delta, rows, cbs)
             if status != OK:
                 return FAILED
+    if traced:
+        apply_traces(learner, alpha * delta)
+    return OK
+
+
+@hot
+def spread_raw(learner, keys, sigmas, off, n, alpha, delta, traced):  # type: ignore[no-untyped-def]
+    """QS in RAW mode: each similar pair's weight (its key is its flat index) gets
+    alpha * sigma * delta, or its trace raised to sigma and then every trace applied.
+
+    The flat keys need no division by the action count (a runtime value, so a real integer
+    division, two per pair), and the pairs' rows are far apart: their loads overlap.
+    """
+    for j in range(off, off + n):
+        prefetch_row(learner.flat_q, keys[j])
+    for j in range(off, off + n):
+        if traced:
+            if set_flat_trace(learner, keys[j], sigmas[j]) != OK:
+                return FAILED
+        else:
+            learner.flat_q[keys[j]] += alpha * sigmas[j] * delta
+            learner.counters[WEIGHT_UPDATES] += 1
     if traced:
         apply_traces(learner, alpha * delta)
     return OK

@@ -7,7 +7,6 @@ between iterations, when the loop returns ``GROW`` (see ``short_of_room``).
 
 from __future__ import annotations
 
-import mmap
 from typing import NamedTuple
 
 import numpy as np
@@ -25,7 +24,6 @@ TILE_CAPACITY = 1 << 18
 TRACE_CAPACITY = 1 << 18
 """Most eligibility traces alive at once."""
 EMPTY = -1
-HUGE_PAGE = 2 << 20
 
 # Callbacks write their answers into these; one set per process is enough, since a
 # callback's answer is copied into the cache before the next callback. Compiled
@@ -89,21 +87,16 @@ USED_TILES = USED_SLOTS.index("tile_pool")
 
 
 def big_array(shape: tuple[int, ...], dtype: type, fill: float = 0) -> np.ndarray:
-    """An array backed by an anonymous mapping the kernel may serve with huge pages.
+    """An array the kernel may serve with huge pages, its zeros left untouched until used.
 
     The learners' tables are large (Pursuit: 92 MB each) and read at random; with 4 KiB
-    pages nearly every read also misses the TLB.
+    pages nearly every read also misses the TLB. numpy asks for transparent huge pages for
+    any allocation of 4 MiB or more (a private mapping; a shared one, as ``mmap.mmap(-1, n)``
+    makes, gets none), and ``np.zeros`` maps fresh zero pages instead of writing them.
     """
-    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    if size < HUGE_PAGE:
-        return np.full(shape, fill, dtype=dtype)
-    mapping = mmap.mmap(-1, size)
-    if hasattr(mmap, "MADV_HUGEPAGE"):
-        mapping.madvise(mmap.MADV_HUGEPAGE)
-    array: np.ndarray = np.frombuffer(mapping, dtype=dtype).reshape(shape)
-    if fill:
-        array.fill(fill)
-    return array
+    if fill == 0:
+        return np.zeros(shape, dtype=dtype)
+    return np.full(shape, fill, dtype=dtype)
 
 
 def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
