@@ -13,9 +13,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from app.rl.agents.config import AgentSpec
 from app.rl.domains.registry import DomainSpec, get_domain
-from app.rl.engine import native_hooks
+from app.rl.engine import Trainer, native_hooks
 from app.rl.hooks import Hooks, load_hooks
 from app.rl.training import Procedure, RunResult, get_procedure, run_procedure
 from benchmarks import reference
@@ -85,6 +87,25 @@ def timed_run(
     return run_procedure(domain, spec, hooks, procedure, seed, repetitions=1)
 
 
+def steady_cost(domain: DomainSpec, condition: str, source: str | None, games: int) -> float:
+    """Seconds per training step once the participant's answers are cached.
+
+    The first ``games`` fill the cache; the next ``games`` are timed. On Soccer the functions
+    stay in Python, and their few thousand first calls would swamp a short run's steps.
+    """
+    hooks = load_hooks(source, condition, domain.rules) if source else None
+    trainer = Trainer(
+        domain,
+        AgentSpec(condition, domain.learner, domain.default_options()),
+        hooks,
+        np.random.default_rng(0),
+    )
+    trainer.play(games, learning=True)
+    steps, started = trainer.env_steps, time.perf_counter()
+    trainer.play(games, learning=True)
+    return (time.perf_counter() - started) / (trainer.env_steps - steps)
+
+
 def cost_ratio(slow: RunResult, fast: RunResult) -> float:
     """Seconds per environment step of one run over another's."""
     return (slow.seconds / slow.env_steps) / (fast.seconds / fast.env_steps)
@@ -103,13 +124,8 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
         procedure = Procedure(name="test", train_games=200, batch_games=50, test_games=1000)
     q = timed_run(domain, "Q", None, procedure)
     qs = timed_run(domain, "QS", SOCCER_SIMILAR, procedure)
-    training = Procedure(
-        name="cost", train_games=2000 if not quick else 200, batch_games=procedure.batch_games, test_games=0
-    )
-    qs_cost = cost_ratio(
-        timed_run(domain, "QS", SOCCER_SIMILAR, training, precompile=True),
-        timed_run(domain, "Q", None, training),
-    )
+    games = 2000 if not quick else 200
+    qs_cost = steady_cost(domain, "QS", SOCCER_SIMILAR, games) / steady_cost(domain, "Q", None, games)
     budget = 3.0 if quick else 10.0
     ref = reference.soccer_test(
         seed=0,
@@ -129,8 +145,8 @@ def soccer_figures(quick: bool, log: Log) -> dict[str, Any]:
     }
     log(
         f"soccer test: Q {q.seconds:.2f} s ({rate(q) / 1e6:.1f} M steps/s), QS (~10 pairs) "
-        f"{qs.seconds:.2f} s with its compilation, training cost per step x{qs_cost:.2f} "
-        f"of Q; pure Python {ref_rate / 1e6:.2f} M steps/s: "
+        f"{qs.seconds:.2f} s (its functions in Python), training cost per step x{qs_cost:.2f} "
+        f"of Q once its answers are cached; pure Python {ref_rate / 1e6:.2f} M steps/s: "
         f"x{figures['speedup_vs_reference']:.0f}"
     )
     return figures
