@@ -96,6 +96,10 @@ class Participant:
     template: str
     seq: int = 0
     following: set[asyncio.Task[None]] = field(default_factory=set)
+    # One save or run request at a time, in the order of their seq, as the editor page
+    # sends them (it flushes its save before a run): otherwise a save could overtake an
+    # older run, which the platform refuses as "another tab saved newer code" (409).
+    sending: asyncio.Lock = field(default_factory=asyncio.Lock)
 
     def next_code(self) -> dict[str, Any]:
         """The next save's body: the template with a changed last line, and a higher seq."""
@@ -462,18 +466,20 @@ async def ticks(period: float, until: float) -> AsyncIterator[None]:
 async def autosaves(editor: Participant, tally: Tally, until: float) -> None:
     """Save changed code every SAVE_EVERY seconds, timing each save."""
     async for _ in ticks(SAVE_EVERY, until):
-        started = time.perf_counter()
-        response = await post_json(editor, "/api/editor/save", editor.next_code(), tally, "save")
-        tally.save_ms.append((time.perf_counter() - started) * 1000)
+        async with editor.sending:
+            started = time.perf_counter()
+            response = await post_json(editor, "/api/editor/save", editor.next_code(), tally, "save")
+            tally.save_ms.append((time.perf_counter() - started) * 1000)
         tally.saves += response is not None
 
 
 async def test_runs(editor: Participant, tally: Tally, until: float) -> None:
     """Start a run every RUN_EVERY seconds and follow its live curve in the background."""
     async for _ in ticks(RUN_EVERY, until):
-        started = time.perf_counter()
-        response = await post_json(editor, "/api/editor/run", editor.next_code(), tally, "run")
-        tally.run_start_ms.append((time.perf_counter() - started) * 1000)
+        async with editor.sending:
+            started = time.perf_counter()
+            response = await post_json(editor, "/api/editor/run", editor.next_code(), tally, "run")
+            tally.run_start_ms.append((time.perf_counter() - started) * 1000)
         if response is None:
             continue
         run_id = response.get("run_id")
