@@ -2,7 +2,9 @@
 
 ``gymnasium.make("app.rl.gym_envs:sasslab/Soccer-v1")`` imports this module, which
 registers the environments, then makes one. Observations are the domains' state tuples
-as arrays; Pursuit takes one action per predator and observes both predators' states.
+as arrays; Pursuit takes one action per predator and observes both predators' states; Mario
+observes the 10 integers of MARIO.md and draws each episode's level and mode from Gymnasium's
+generator.
 """
 
 from __future__ import annotations
@@ -11,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from app.rl.domains import pursuit, soccer
+from app.rl.domains import mario, pursuit, soccer
+from app.rl.domains.mario import observe as mario_observe
 
 try:
     import gymnasium
@@ -22,6 +25,7 @@ except ImportError:  # the engine works without Gymnasium
 
 SOCCER_ID = "sasslab/Soccer-v1"
 PURSUIT_ID = "sasslab/Pursuit-v1"
+MARIO_ID = "sasslab/Mario-v1"
 
 if gymnasium is not None:
 
@@ -72,11 +76,35 @@ if gymnasium is not None:
             states, reward, terminated, truncated, info = self.game.step((a1, a2))
             return np.array(states, dtype=np.int64), reward, terminated, truncated, info
 
+    class MarioGym(gymnasium.Env):
+        """mario.MarioEnv with Gymnasium's spaces and seeding."""
+
+        metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+
+        def __init__(self) -> None:
+            self.game = mario.MarioEnv()
+            self.observation_space = spaces.MultiDiscrete(list(mario_observe.RANGES))
+            self.action_space = spaces.Discrete(mario.N_ACTIONS)
+
+        def reset(
+            self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        ) -> tuple[np.ndarray, dict[str, Any]]:
+            """A level and starting mode drawn from Gymnasium's np_random."""
+            super().reset(seed=seed)
+            state, info = self.game.reset(rng=self.np_random)
+            return np.array(state, dtype=np.int64), info
+
+        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+            """One tick."""
+            state, reward, terminated, truncated, info = self.game.step(int(action))
+            return np.array(state, dtype=np.int64), reward, terminated, truncated, info
+
+    ENTRY_POINTS = {SOCCER_ID: "SoccerGym", PURSUIT_ID: "PursuitGym", MARIO_ID: "MarioGym"}
+
     def register() -> None:
-        """Register both environments with Gymnasium (idempotent)."""
-        if SOCCER_ID not in gymnasium.registry:
-            gymnasium.register(id=SOCCER_ID, entry_point=f"{__name__}:SoccerGym")
-        if PURSUIT_ID not in gymnasium.registry:
-            gymnasium.register(id=PURSUIT_ID, entry_point=f"{__name__}:PursuitGym")
+        """Register every environment with Gymnasium (idempotent)."""
+        for env_id, class_name in ENTRY_POINTS.items():
+            if env_id not in gymnasium.registry:
+                gymnasium.register(id=env_id, entry_point=f"{__name__}:{class_name}")
 
     register()

@@ -7,9 +7,10 @@ from gymnasium.utils.env_checker import check_env
 
 from app.rl import gym_envs
 from app.rl.domains import pursuit, soccer
+from app.rl.domains.mario import MarioEnv
 
 
-@pytest.mark.parametrize("env_id", [gym_envs.SOCCER_ID, gym_envs.PURSUIT_ID])
+@pytest.mark.parametrize("env_id", [gym_envs.SOCCER_ID, gym_envs.PURSUIT_ID, gym_envs.MARIO_ID])
 def test_registered_environment_passes_gymnasiums_checker(env_id):
     env = gymnasium.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)
@@ -39,3 +40,20 @@ def test_pursuit_observation_holds_both_predators():
     obs, reward, _, _, info = env.step(np.array([4, 4]))
     assert reward in (0.0, 1.0)
     assert info["captured_by"] in (0, 1, 2)
+
+
+def test_mario_through_gymnasium_matches_the_plain_environment():
+    env = gymnasium.make(gym_envs.MARIO_ID)
+    obs, info = env.reset(seed=11)
+    plain = MarioEnv()
+    state, plain_info = plain.reset(rng=np.random.default_rng(np.random.SeedSequence(11)))
+    assert tuple(obs) == state and info["level_seed"] == plain_info["level_seed"]
+    assert env.observation_space.contains(obs)
+    terminated = False
+    while not terminated:  # RIGHT+JUMP+RUN until the episode ends, both sides in step
+        obs, reward, terminated, truncated, info = env.step(11)
+        state, reward2, terminated2, truncated2, plain_info = plain.step(11)
+        assert tuple(obs) == state and reward == reward2
+        assert (terminated, truncated) == (terminated2, truncated2)
+        assert info["score"] == plain_info["score"]
+    assert info["win"] or info["death"]
