@@ -130,3 +130,7 @@ SOCCER_LEARNER = LearnerConfig(alpha=0.1, gamma=0.9, epsilon=0.05, ties_random=F
 PURSUIT_LEARNER = LearnerConfig(alpha=0.1 / 32, gamma=0.9, epsilon=0.1, ties_random=True)
 PURSUIT_TILES_LEARNER = PURSUIT_LEARNER.with_(lam=0.9, trace_cutoff=1e-9)
 PURSUIT_PAPER_LAMBDA = PURSUIT_LEARNER.with_(lam=0.9, trace_cutoff=1e-9)
+MARIO_LEARNER = LearnerConfig(
+    alpha=0.01, gamma=0.9, epsilon=0.05, lam=0.5, trace_cutoff=0.001, ties_random=True
+)
+"""Watkins Q(lambda) as the study's Mario agents learned (MARIO.md)."""

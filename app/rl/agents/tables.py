@@ -114,6 +114,21 @@ def new_learner(rows: int, actions: int, config: LearnerConfig) -> Learner:
     )
 
 
+def grown_learner(learner: Learner, rows: int, config: LearnerConfig) -> Learner:
+    """A copy with ``rows`` rows of weights (the new ones at q_init), its traces kept."""
+    old_rows, actions = learner.q.shape
+    if rows < old_rows:
+        raise ValueError(f"a learner grows, it does not shrink ({old_rows} rows to {rows})")
+    bigger = new_learner(rows, actions, config)
+    bigger.q[:old_rows] = learner.q
+    bigger.tr_index[:] = learner.tr_index
+    bigger.tr_e[:] = learner.tr_e
+    if learner.tr_pos.size > 1:  # a traced learner: a position per weight
+        bigger.tr_pos[: learner.tr_pos.size] = learner.tr_pos
+    bigger.counters[:] = learner.counters
+    return bigger
+
+
 def new_cache(states: int, mode: int, shaping: bool, similar: bool) -> HookCache:
     """Empty caches, sized for what the agent's hooks need."""
     return HookCache(

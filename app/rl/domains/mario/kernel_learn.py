@@ -1,0 +1,118 @@
+"""Compiled Mario learning: Watkins Q(lambda) over the visited states, one decision a tick.
+
+A state's packed key (kernel_observe) goes through the state index to a dense row, so the
+shared kernels (values, choose, td_update, after_choice) work on rows as on any RAW table;
+the weights have a row per visited state, not per possible one (3.65e10).
+
+``play`` returns GROW before a tick that could need a row the tables lack; the caller grows
+the index and the weights (``grown_learner``) and calls again, and the game goes on where
+it stopped: the game in progress lives in ``g`` and its pending row and action in ``ep``.
+Each game draws its level seed and mode from ``rng`` as ``MarioEnv.reset`` does, then the
+choices draw from it as in the other domains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.rl.agents.jit import hot, top
+from app.rl.agents.kernels import (
+    C_TIES,
+    FAILED,
+    GROW,
+    OK,
+    P_EPSILON,
+    S_STEPS,
+    after_choice,
+    choose,
+    clear_traces,
+    td_update,
+    values,
+)
+from app.rl.agents.slots import Slots
+from app.rl.agents.state_index import USED_ROWS, index_full, row_for_key
+from app.rl.domains.mario.env import N_LEVEL_SEEDS, N_MODES
+from app.rl.domains.mario.game import N_ACTIONS, RUNNING
+from app.rl.domains.mario.kernel import reset, tick
+from app.rl.domains.mario.kernel_observe import observe
+from app.rl.domains.mario.kernel_state import BONUS, STATUS
+
+EPISODE_SLOTS = Slots(np.int64, ("in_game", "row", "action"))
+"""The game in progress between calls: whether there is one, its state's row, the action."""
+IN_GAME = EPISODE_SLOTS.index("in_game")
+ROW = EPISODE_SLOTS.index("row")
+ACTION = EPISODE_SLOTS.index("action")
+
+NEW_ROWS_PER_TICK = 2
+"""A tick meets at most two new states: a new game's first and the tick's next state."""
+
+
+@hot
+def room_for_a_tick(learner, index):  # type: ignore[no-untyped-def]
+    """Whether the index and the weights have room for the states one tick may add."""
+    if index_full(index, NEW_ROWS_PER_TICK):
+        return False
+    return index.counters[USED_ROWS] + NEW_ROWS_PER_TICK <= learner.q.shape[0]
+
+
+@hot
+def observed_row(g, index):  # type: ignore[no-untyped-def]
+    """The row of the state Mario is in now."""
+    return row_for_key(index, observe(g, g.state))
+
+
+@hot
+def decide(learner, cache, cfg, s, eps, rng, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """An epsilon-greedy action in row ``s`` and whether it is greedy; -1 if a hook failed."""
+    if values(learner, cache, cfg, s, vals, rows, cbs) != OK:
+        return -1, False
+    return choose(vals, N_ACTIONS, eps, cfg[C_TIES], rng)
+
+
+@hot
+def start_game(ep, g, learner, index, cache, cfg, eps, rng, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """A new level and mode drawn as MarioEnv.reset draws them, and the first action."""
+    level_seed = int(rng.random() * N_LEVEL_SEEDS)
+    mode = int(rng.random() * N_MODES)
+    reset(g, level_seed, mode)
+    ep[ROW] = observed_row(g, index)
+    ep[ACTION], _ = decide(learner, cache, cfg, ep[ROW], eps, rng, vals, rows, cbs)
+    ep[IN_GAME] = 1
+    return ep[ACTION] >= 0
+
+
+@top
+def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, results, stats, vals, rows):  # type: ignore[no-untyped-def]
+    """Play until ``n_games`` end (learning or greedy); (status, games ended).
+
+    Each ended game's score (its final bonus total) goes to ``results``.
+    """
+    eps = par[P_EPSILON] if learning else 0.0
+    done = 0
+    while done < n_games:
+        if not room_for_a_tick(learner, index):
+            return GROW, done
+        if ep[IN_GAME] == 0 and not start_game(ep, g, learner, index, cache, cfg, eps, rng, vals, rows, cbs):
+            return FAILED, done
+        s, a = ep[ROW], ep[ACTION]
+        reward = float(tick(g, a))
+        stats[S_STEPS] += 1
+        s2 = observed_row(g, index)
+        terminal = g.game[STATUS] != RUNNING
+        if learning:
+            status = td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
+            if status != OK:
+                return FAILED, done
+        if terminal:
+            results[done] = g.game[BONUS]
+            done += 1
+            ep[IN_GAME] = 0
+            clear_traces(learner)
+            continue
+        action, greedy = decide(learner, cache, cfg, s2, eps, rng, vals, rows, cbs)
+        if action < 0:
+            return FAILED, done
+        if learning:
+            after_choice(learner, par, greedy)
+        ep[ROW], ep[ACTION] = s2, action
+    return OK, done
