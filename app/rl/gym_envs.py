@@ -29,75 +29,58 @@ MARIO_ID = "sasslab/Mario-v1"
 
 if gymnasium is not None:
 
-    class SoccerGym(gymnasium.Env):
-        """soccer.SoccerEnv with Gymnasium's spaces and seeding."""
+    class EngineGym(gymnasium.Env):
+        """One of the engine's environments with Gymnasium's seeding: ``game`` resets from
+        Gymnasium's np_random, and observations are its state tuples as int64 arrays."""
 
         metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+        game: Any
+
+        def reset(
+            self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        ) -> tuple[np.ndarray, dict[str, Any]]:
+            """Start an episode; the generator is Gymnasium's np_random."""
+            super().reset(seed=seed)
+            state, info = self.game.reset(rng=self.np_random)
+            return np.array(state, dtype=np.int64), info
+
+        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+            """One step of the game with ``action``."""
+            state, reward, terminated, truncated, info = self.game.step(self.game_action(action))
+            return np.array(state, dtype=np.int64), reward, terminated, truncated, info
+
+        def game_action(self, action: Any) -> Any:
+            """Gymnasium's action as the game takes it: one int."""
+            return int(action)
+
+    class SoccerGym(EngineGym):
+        """soccer.SoccerEnv; a step is one joint move."""
 
         def __init__(self, avoid_collisions: bool = False) -> None:
             self.game = soccer.SoccerEnv(avoid_collisions=avoid_collisions)
             self.observation_space = spaces.MultiDiscrete([8, 8, 8, 8, 2])
             self.action_space = spaces.Discrete(soccer.N_ACTIONS)
 
-        def reset(
-            self, *, seed: int | None = None, options: dict[str, Any] | None = None
-        ) -> tuple[np.ndarray, dict[str, Any]]:
-            """Start a game; the generator is Gymnasium's np_random."""
-            super().reset(seed=seed)
-            state, info = self.game.reset(rng=self.np_random)
-            return np.array(state, dtype=np.int64), info
-
-        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-            """One joint move."""
-            state, reward, terminated, truncated, info = self.game.step(int(action))
-            return np.array(state, dtype=np.int64), reward, terminated, truncated, info
-
-    class PursuitGym(gymnasium.Env):
-        """pursuit.PursuitEnv with Gymnasium's spaces and seeding (both predators)."""
-
-        metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+    class PursuitGym(EngineGym):
+        """pursuit.PursuitEnv, both predators; a step is one iteration: prey, predator 1, 2."""
 
         def __init__(self) -> None:
             self.game = pursuit.PursuitEnv()
             self.observation_space = spaces.Box(-19, 19, shape=(2, 4), dtype=np.int64)
             self.action_space = spaces.MultiDiscrete([pursuit.N_ACTIONS, pursuit.N_ACTIONS])
 
-        def reset(
-            self, *, seed: int | None = None, options: dict[str, Any] | None = None
-        ) -> tuple[np.ndarray, dict[str, Any]]:
-            """Place the prey and predators; the generator is Gymnasium's np_random."""
-            super().reset(seed=seed)
-            states, info = self.game.reset(rng=self.np_random)
-            return np.array(states, dtype=np.int64), info
-
-        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-            """One iteration: prey, predator 1, predator 2."""
+        def game_action(self, action: Any) -> tuple[int, int]:
+            """One action per predator."""
             a1, a2 = (int(a) for a in action)
-            states, reward, terminated, truncated, info = self.game.step((a1, a2))
-            return np.array(states, dtype=np.int64), reward, terminated, truncated, info
+            return a1, a2
 
-    class MarioGym(gymnasium.Env):
-        """mario.MarioEnv with Gymnasium's spaces and seeding."""
-
-        metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's convention
+    class MarioGym(EngineGym):
+        """mario.MarioEnv; a step is one tick, each episode a level and mode drawn afresh."""
 
         def __init__(self) -> None:
             self.game = mario.MarioEnv()
             self.observation_space = spaces.MultiDiscrete(list(mario_observe.RANGES))
             self.action_space = spaces.Discrete(mario.N_ACTIONS)
-
-        def reset(
-            self, *, seed: int | None = None, options: dict[str, Any] | None = None
-        ) -> tuple[np.ndarray, dict[str, Any]]:
-            """A level and starting mode drawn from Gymnasium's np_random."""
-            super().reset(seed=seed)
-            state, info = self.game.reset(rng=self.np_random)
-            return np.array(state, dtype=np.int64), info
-
-        def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-            """One tick."""
-            state, reward, terminated, truncated, info = self.game.step(int(action))
-            return np.array(state, dtype=np.int64), reward, terminated, truncated, info
 
     ENTRY_POINTS = {SOCCER_ID: "SoccerGym", PURSUIT_ID: "PursuitGym", MARIO_ID: "MarioGym"}
 

@@ -16,16 +16,7 @@ from app.rl.domains.mario import learn as mario_learn
 from app.rl.domains.mario.game import N_ACTIONS
 from app.rl.domains.mario.learn import MarioAgent
 from app.rl.domains.mario.observe import encode
-
-
-def choose(vals: list[float], epsilon: float, rng: np.random.Generator) -> tuple[int, bool]:
-    """kernels.choose in plain Python: the action and whether it is greedy (ties at random)."""
-    best = max(vals)
-    if epsilon > 0.0 and rng.random() < epsilon:
-        action = int(rng.random() * N_ACTIONS)
-        return action, vals[action] == best
-    ties = [a for a in range(N_ACTIONS) if vals[a] == best]
-    return ties[int(rng.random() * len(ties)) if len(ties) > 1 else 0], True
+from tests.fixtures.choices import choose
 
 
 @dataclass

@@ -23,20 +23,11 @@ from app.rl.domains import pursuit_kernel as pk
 from app.rl.domains.registry import PURSUIT
 from app.rl.engine import Trainer
 from app.rl.hooks import load_hooks, pair_keys
+from tests.fixtures.choices import choose
 
 REFERENCE = Path(__file__).resolve().parents[2] / "study_assets" / "reference" / "pursuit"
 N = pursuit.N_ACTIONS
 ALPHA, GAMMA = PURSUIT_LEARNER.alpha, PURSUIT_LEARNER.gamma
-
-
-def choose(vals: list[float], epsilon: float, rng: np.random.Generator) -> tuple[int, bool]:
-    """kernels.choose in plain Python: the action and whether it is greedy (ties at random)."""
-    best = max(vals)
-    if epsilon > 0.0 and rng.random() < epsilon:
-        action = int(rng.random() * N)
-        return action, vals[action] == best
-    ties = [a for a in range(N) if vals[a] == best]
-    return ties[int(rng.random() * len(ties)) if len(ties) > 1 else 0], True
 
 
 @dataclass
