@@ -34,7 +34,7 @@ browser:
 	    apt-get update -qq && apt-get install -y -qq chromium chromium-driver >/dev/null; \
 	  else echo "chromium is missing: apt-get install chromium (the browser tests need it)" >&2; fi; }
 
-# The whole suite on SQLite, then the database tests again on PostgreSQL (TEST_POSTGRES);
+# The whole suite on SQLite and, alongside it, the database tests on PostgreSQL (TEST_POSTGRES);
 # SASSLAB_REQUIRE_POSTGRES=1 makes a missing server an error rather than a skip.
 test: $(STAMP) sandbox browser
 	$(VENV)/bin/ruff check app worker benchmarks tests migrations
@@ -43,12 +43,7 @@ test: $(STAMP) sandbox browser
 	$(VENV)/bin/lint-imports
 	$(VENV)/bin/sasslab warm  # sandboxed children read the compile cache, never write it
 	npm test --silent         # the page scripts, on node's own test runner
-	$(VENV)/bin/pytest
-	@if $(PY) -c "import sqlalchemy as s; s.create_engine('$(TEST_POSTGRES)').connect().close()" 2>/dev/null; then \
-	  echo "database tests on PostgreSQL"; \
-	  SASSLAB_TEST_DATABASE_URL=$(TEST_POSTGRES) $(VENV)/bin/pytest -m db; \
-	elif [ -n "$$SASSLAB_REQUIRE_POSTGRES" ]; then echo "PostgreSQL at $(TEST_POSTGRES) is not reachable" >&2; exit 1; \
-	else echo "PostgreSQL not reachable at $(TEST_POSTGRES): database tests ran on SQLite only"; fi
+	VENV=$(VENV) tests/passes.sh '$(TEST_POSTGRES)'
 
 # Wheels of the platform's dependencies for the image, for builds that cannot reach the index
 # (Debian's Python 3.11.2 also needs async-timeout, which this venv's newer Python does not);

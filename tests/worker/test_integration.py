@@ -103,6 +103,10 @@ def pool_pid(run: Run) -> int:
 def test_twenty_runs_on_two_workers_all_finish_complete(group: Cluster) -> None:
     group.start_worker()
     group.start_worker()
+    # A long run holds one worker (one unacknowledged message each), so the other must take
+    # the queue: left to the race, a quicker worker may drain twenty short runs on its own.
+    long_id = submit(group, RunRequest("pursuit-v1", "Q", seed=7))
+    busy = running_with_batches(group, long_id, 1)
     requests = [
         RunRequest("soccer-v1", "QR" if seed % 2 else "Q", source=SOCCER_QR if seed % 2 else None, seed=seed)
         for seed in range(20)
@@ -112,7 +116,9 @@ def test_twenty_runs_on_two_workers_all_finish_complete(group: Cluster) -> None:
     for run in runs:
         assert_complete(run, 20, 50)
         assert run.attempt == 1 and run.sandbox and run.sandbox.startswith("bubblewrap")
-    assert len({run.worker for run in runs}) == 2, "both workers took runs"
+    assert_complete(group.wait_finished([long_id], 240)[0], 1000, 100)
+    others = {run.worker for run in runs} - {busy.worker}
+    assert others, group.explain(ids, f"all ran on the busy worker {busy.worker}")
     for request, run in list(zip(requests, runs, strict=True))[:2]:
         assert [b.score for b in run.batches] == expected_scores(request)
 
