@@ -243,15 +243,22 @@ def write_json(path: Path | None, payload: dict[str, Any]) -> None:
 
 @main.command()
 @click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--repetitions", default=10, show_default=True, type=int)
+@click.option("--repetitions", default=5, show_default=True, type=int)
 @click.option(
     "--out", type=click.Path(file_okay=False, path_type=Path), default=ASSETS / "baselines", show_default=True
 )
-def baselines(seed: int, repetitions: int, out: Path) -> None:
+@click.option("--domain", "domains", multiple=True, help="Only this domain's files (repeatable).")
+def baselines(seed: int, repetitions: int, out: Path, domains: tuple[str, ...]) -> None:
     """Run the Q baseline of each domain's participant test, and of every bundled study
     group's options, and store its curve."""
+    try:
+        only = {get_domain(name).id for name in domains}
+    except KeyError as error:
+        raise click.BadParameter(error.args[0], param_hint="--domain") from None
     out.mkdir(parents=True, exist_ok=True)
     for filename, (domain_id, procedure, options) in baseline_variants().items():
+        if only and domain_id not in only:
+            continue
         request = RunRequest(
             domain_id, "Q", procedure=procedure, seed=seed, repetitions=repetitions, options=options
         )
@@ -269,7 +276,7 @@ def baseline_variants() -> dict[str, tuple[str, str, dict[str, bool]]]:
     from app.editor.service import baseline_name
 
     Variant = tuple[str, str, dict[str, bool]]
-    wanted: list[Variant] = [(get_domain(name).id, "test", {}) for name in ("soccer", "pursuit")]
+    wanted: list[Variant] = [(get_domain(name).id, "test", {}) for name in ("soccer", "pursuit", "mario")]
     for path in sorted((ASSETS / "studies").glob("*.toml")):
         study = tomllib.loads(path.read_text())
         test = study.get("procedures", {}).get("test", "test")

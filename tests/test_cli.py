@@ -51,6 +51,34 @@ def test_train_writes_the_documented_json(tmp_path):
     assert data["env_steps"] > 200_000
 
 
+def test_train_mario_runs_the_participant_test_in_the_sandbox(tmp_path):
+    out = tmp_path / "run.json"
+    result = run("train", "mario", "Q", "--seed", "2", "--json", str(out))
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert (data["domain"], data["procedure"], data["error"]) == ("mario-v1", "test", None)
+    assert [b["games"] for b in data["batches"]] == list(range(100, 7501, 100))
+    assert data["lower_is_better"] is False and data["env_steps"] > 7500 * 100
+
+
+def test_train_mario_refuses_what_it_cannot_train_yet(tmp_path):
+    agent = tmp_path / "agent.py"
+    agent.write_text("def similar(state, action):\n    return []\n")
+    result = CliRunner().invoke(main, ["train", "mario", "QS", "--agent", str(agent)])
+    assert result.exit_code != 0 and "mario-v1 trains only ['Q'] so far, not QS" in result.output
+
+
+def test_baselines_of_one_domain_write_only_its_files(tmp_path):
+    result = run("baselines", "--domain", "soccer", "--repetitions", "1", "--out", str(tmp_path))
+    assert result.exit_code == 0, result.output
+    written = sorted(path.name for path in tmp_path.iterdir())
+    assert written and all(name.startswith("soccer-v1-test") for name in written), written
+    curve = json.loads((tmp_path / "soccer-v1-test.json").read_text())
+    assert (curve["repetitions"], len(curve["batches"])) == (1, 20)
+    refused = CliRunner().invoke(main, ["baselines", "--domain", "socer", "--out", str(tmp_path)])
+    assert refused.exit_code != 0 and "unknown domain 'socer'" in refused.output
+
+
 def test_a_broken_participant_file_exits_non_zero_with_its_line(tmp_path):
     agent = tmp_path / "agent.py"
     agent.write_text("def shaping(state, action, next_state):\n    return 1 / 0\n")

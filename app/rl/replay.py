@@ -246,5 +246,6 @@ def plural(count: int, word: str) -> str:
     return f"{count:,} {word}{'' if count == 1 else 's'}"
 
 
-Game = Callable[[GreedyPolicy, SoccerOptions | PursuitOptions, np.random.Generator, Recorder], Replay]
+Game = Callable[[GreedyPolicy, Any, np.random.Generator, Recorder], Replay]
+"""A domain's greedy game (its options type is its own: SoccerOptions, PursuitOptions)."""
 GAMES: dict[str, Game] = {SOCCER_ID: soccer_game, PURSUIT_ID: pursuit_game}

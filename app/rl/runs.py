@@ -20,7 +20,7 @@ from app.rl.engine import Trainer
 from app.rl.hooks import HookError, Hooks, load_hooks
 from app.rl.memo import memo_of, start_memo, write_memo
 from app.rl.replay import play_replay, replay_rng
-from app.rl.training import Batch, RunResult, get_procedure, iter_run
+from app.rl.training import Agent, Batch, RunResult, get_procedure, iter_run
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,12 @@ class RunRequest:
             raise ValueError(f"condition must be one of {list(CONDITIONS)}, not {self.condition!r}")
         if features_of(self.condition.upper()).needs_source and not isinstance(self.source, str):
             raise ValueError(f"condition {self.condition} needs the participant's source")
+        if self.condition.upper() not in domain.conditions:
+            raise ValueError(
+                f"{domain.id} trains only {list(domain.conditions)} so far, not {self.condition.upper()}"
+            )
+        if self.replay and not domain.replays:
+            raise ValueError(f"{domain.id} cannot record a game yet (replay must be false)")
         if self.procedure not in domain.procedures:
             raise ValueError(f"procedure must be one of {sorted(domain.procedures)}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
@@ -164,7 +170,7 @@ def stream(
     With ``request.memo``, each repetition's memo goes to ``memo_out`` as it finishes.
     """
     domain = get_domain(request.domain)
-    trained: list[Trainer] = []
+    trained: list[Agent] = []
     recording = request.memo and memo_out is not None
     try:
         if request.memo and memo_out is not None:
@@ -197,18 +203,19 @@ def stream(
         yield error_result(request, domain, error)
 
 
-def memo_writer(out: BinaryIO | None) -> Callable[[int, Trainer], None]:
+def memo_writer(out: BinaryIO | None) -> Callable[[int, Agent], None]:
     """What sends each finished repetition's memo to ``out``."""
 
-    def send(repetition: int, trainer: Trainer) -> None:
+    def send(repetition: int, trainer: Agent) -> None:
         if out is not None:
             write_memo(out, memo_of(trainer.cache, repetition))
 
     return send
 
 
-def replay_of(request: RunRequest, result: RunResult, trainer: Trainer) -> dict[str, Any]:
+def replay_of(request: RunRequest, result: RunResult, trainer: Agent) -> dict[str, Any]:
     """One greedy game of the last repetition's agent, from a generator of the run's seed."""
+    assert isinstance(trainer, Trainer), "check() refuses replays of domains that have none"
     repetition = request.first_repetition + len(result.curves) - 1
     return play_replay(trainer, replay_rng(request.seed, repetition)).as_dict()
 

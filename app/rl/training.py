@@ -13,7 +13,7 @@ import math
 import time
 from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -23,6 +23,20 @@ from app.rl.domains.registry import DomainSpec
 from app.rl.engine import Trainer
 from app.rl.hooks import Hooks
 from app.rl.procedure import Procedure
+
+
+class Agent(Protocol):
+    """What a procedure trains and tests: the engine's Trainer, or a domain's own agent."""
+
+    cache: HookCache
+
+    def play(self, n_games: int, learning: bool) -> np.ndarray: ...
+
+    @property
+    def env_steps(self) -> int: ...
+
+    @property
+    def q_updates(self) -> int: ...
 
 
 @dataclass(frozen=True)
@@ -113,13 +127,13 @@ def iter_repetition(
     procedure: Procedure,
     rng: np.random.Generator,
     repetition: int = 0,
-    trainer_out: list[Trainer] | None = None,
+    trainer_out: list[Agent] | None = None,
     compiled_hooks: bool = True,
     memoise: bool = False,
     cache: HookCache | None = None,
 ) -> Iterator[Batch]:
     """One repetition of a procedure, yielding each point as soon as it is measured."""
-    trainer = Trainer(domain, spec, hooks, rng, compiled_hooks, memoise=memoise, cache=cache)
+    trainer = new_trainer(domain, spec, hooks, rng, compiled_hooks, memoise, cache)
     if trainer_out is not None:
         trainer_out.append(trainer)
     train, test = batch_sizes(domain, spec, procedure)
@@ -129,6 +143,22 @@ def iter_repetition(
             results = trainer.play(test, learning=False)
         games = (point + 1) * procedure.batch_games
         yield Batch(repetition, games, domain.score(results))
+
+
+def new_trainer(
+    domain: DomainSpec,
+    spec: AgentSpec,
+    hooks: Hooks | None,
+    rng: np.random.Generator,
+    compiled_hooks: bool = True,
+    memoise: bool = False,
+    cache: HookCache | None = None,
+) -> Agent:
+    """The agent one repetition trains: the domain's own, else the engine's dense Trainer."""
+    if domain.trainer is not None:
+        agent: Agent = domain.trainer(spec, hooks, rng)
+        return agent
+    return Trainer(domain, spec, hooks, rng, compiled_hooks, memoise=memoise, cache=cache)
 
 
 def repetition_rngs(seed: int, repetitions: int) -> list[np.random.Generator]:
@@ -145,10 +175,10 @@ def iter_run(
     repetitions: int | None = None,
     compiled_hooks: bool = True,
     first: int = 0,
-    trained: list[Trainer] | None = None,
+    trained: list[Agent] | None = None,
     memoise: bool = False,
     caches: Callable[[int], HookCache] | None = None,
-    on_trained: Callable[[int, Trainer], None] | None = None,
+    on_trained: Callable[[int, Agent], None] | None = None,
 ) -> Generator[Batch, None, RunResult]:
     """Every repetition, yielding each point as it comes; returns the whole run.
 
@@ -171,7 +201,7 @@ def iter_run(
     result.games = [(p + 1) * procedure.batch_games for p in range(procedure.points)]
     started = time.perf_counter()
     for index, rng in enumerate(repetition_rngs(seed, first + count)[first:], start=first):
-        trainers: list[Trainer] = []
+        trainers: list[Agent] = []
         curve = []
         repetition = iter_repetition(
             domain,

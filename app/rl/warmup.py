@@ -10,9 +10,10 @@ from app.rl.agents.config import AgentSpec
 from app.rl.agents.jit import cache_dir
 from app.rl.agents.tables import RAW, grown, new_cache
 from app.rl.domains.registry import DOMAINS
-from app.rl.engine import Trainer, worth_compiling
+from app.rl.engine import worth_compiling
 from app.rl.hooks import load_hooks
 from app.rl.native import compile_hooks
+from app.rl.training import new_trainer
 
 WARM_MARK = "warm"
 """The file warm_all leaves in the cache folder of the engine version it compiled."""
@@ -31,7 +32,7 @@ def warm_all(mark: bool = True) -> float:
     started = time.perf_counter()
     for domain in DOMAINS.values():
         spec = AgentSpec("Q", domain.learner, domain.default_options())
-        trainer = Trainer(domain, spec, None, np.random.default_rng(0))
+        trainer = new_trainer(domain, spec, None, np.random.default_rng(0))
         trainer.play(1, learning=True)
         trainer.play(1, learning=False)
     cache = new_cache(8, RAW, shaping=True, similar=True)
@@ -54,7 +55,7 @@ def warm_native() -> None:
     """Compile the cached parts of the participant-function compiler (codecs, pair store,
     tile numbering) for the domains whose hooks are compiled."""
     for domain in DOMAINS.values():
-        if not worth_compiling(domain):
+        if not worth_compiling(domain) or "QRS" not in domain.conditions:
             continue
         source = WARM_SOURCE.format(state=", ".join(["0"] * len(domain.decode(0))))
         compile_hooks(load_hooks(source, "QRS", domain.rules), domain)

@@ -263,6 +263,7 @@ class Group(StudyModel):
         yield from _prefixed(("conditions",), cls.condition_problems(raw.get("conditions")))
         spec = _known_domain(raw.get("domain"))
         if spec is not None:
+            yield from _prefixed(("conditions",), cls.offered_problems(raw.get("conditions"), spec))
             yield from _prefixed(("options",), cls.option_problems(raw.get("options"), spec))
             if raw.get("tile_coding") is True:
                 yield from cls.tile_coding_problems(spec, raw.get("conditions"))
@@ -305,6 +306,17 @@ class Group(StudyModel):
             elif condition not in PARTICIPANT_CONDITIONS:
                 yield (index,), f"unknown condition {condition!r}; allowed: {allowed}"
         yield from _duplicates(_strings(conditions), "listed at conditions")
+
+    @classmethod
+    def offered_problems(cls, conditions: object, spec: DomainSpec) -> Iterator[Problem]:
+        """Participant conditions the domain does not offer yet."""
+        for index, condition in _strings(conditions):
+            if condition in PARTICIPANT_CONDITIONS and condition not in spec.conditions:
+                yield (
+                    (index,),
+                    f"{spec.id} does not offer {condition!r} to participants yet "
+                    f"(it trains only {_quoted(list(spec.conditions))})",
+                )
 
     @classmethod
     def option_problems(cls, options: object, spec: DomainSpec) -> Iterator[Problem]:

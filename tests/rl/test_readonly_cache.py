@@ -46,3 +46,36 @@ def test_a_function_missing_from_a_read_only_cache_compiles_in_memory(tmp_path: 
     answer = json.loads(done.stdout.strip().splitlines()[-1])
     assert answer == {"compiled": ["similar"], "reasons": {}}
     assert not [path for path in folder.rglob("*") if path.is_file()], "nothing is written to the cache"
+
+
+MARIO_PROBE = """
+import json
+import numpy as np
+from app.rl.domains.mario import kernel_learn
+from app.rl.domains.registry import get_domain
+from app.rl.runs import RunRequest, agent_spec
+from app.rl.training import new_trainer
+
+domain = get_domain("mario-v1")
+agent = new_trainer(domain, agent_spec(RunRequest("mario-v1", "Q"), domain), None, np.random.default_rng(3))
+agent.play(2, learning=True)
+agent.play(1, learning=False)
+stats = kernel_learn.play.stats
+print(json.dumps({"hits": sum(stats.cache_hits.values()), "misses": sum(stats.cache_misses.values())}))
+"""
+
+
+def test_the_warm_up_leaves_mario_s_learning_loop_in_the_cache() -> None:
+    # Sandboxed runs may not write the cache: a loop the warm-up missed would compile in
+    # every participant's run (minutes for Mario's), so the warm cache must already hold it.
+    environment = {**os.environ, "SASSLAB_NUMBA_CACHE_READONLY": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", MARIO_PROBE],
+        env=environment,
+        cwd=PROJECT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {"hits": 1, "misses": 0}

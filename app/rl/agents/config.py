@@ -107,12 +107,17 @@ class PursuitOptions:
 
 
 @dataclass(frozen=True)
+class MarioOptions:
+    """Mario's study options: none yet (the QS(lambda) quirk joins with the QS hooks)."""
+
+
+@dataclass(frozen=True)
 class AgentSpec:
     """What a run trains: a condition, its learner, and the domain's options."""
 
     condition: str
     learner: LearnerConfig
-    options: SoccerOptions | PursuitOptions = field(default_factory=SoccerOptions)
+    options: SoccerOptions | PursuitOptions | MarioOptions = field(default_factory=SoccerOptions)
     tile_coding: bool = False
     """QA with ``tiles(state)`` (Q is the sum of the active tiles' weights)."""
 

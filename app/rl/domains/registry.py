@@ -9,14 +9,21 @@ from typing import Any
 import numpy as np
 
 from app.rl.agents.config import (
+    CONDITIONS,
+    MARIO_LEARNER,
     PURSUIT_LEARNER,
     SOCCER_LEARNER,
     LearnerConfig,
+    MarioOptions,
     PursuitOptions,
     SoccerOptions,
 )
 from app.rl.agents.slots import Slots
 from app.rl.domains import pursuit, pursuit_kernel, soccer, soccer_kernel
+from app.rl.domains.mario import game as mario_game
+from app.rl.domains.mario import kernel_learn as mario_kernel
+from app.rl.domains.mario import learn as mario_learn
+from app.rl.domains.mario import observe as mario_observe
 from app.rl.hooks import DomainRules
 from app.rl.procedure import Procedure
 
@@ -43,13 +50,20 @@ class DomainSpec:
     score: Callable[[np.ndarray], float]
     options_array: Callable[[Any], np.ndarray]
     procedures: dict[str, Procedure] = field(default_factory=dict)
+    conditions: tuple[str, ...] = CONDITIONS
+    """The agents it can train (Q always; the others need the domain's hooks)."""
+    trainer: Callable[..., Any] | None = None
+    """Makes the agent a procedure trains, from (spec, hooks, rng); None: the engine's Trainer
+    over a dense table of ``n_states`` rows."""
+    replays: bool = True
+    """Whether a run can record a greedy game ("Watch a game")."""
 
     @property
     def rules(self) -> DomainRules:
         """What the hook checks need."""
         return DomainRules(self.name, self.n_actions, self.is_state, self.state_doc)
 
-    def default_options(self) -> SoccerOptions | PursuitOptions:
+    def default_options(self) -> SoccerOptions | PursuitOptions | MarioOptions:
         """The domain's default study options."""
         return self.options_type()
 
@@ -74,6 +88,16 @@ def soccer_options(options: SoccerOptions) -> np.ndarray:
         random_goal_potential=options.random_goal_potential,
         bootstrap_after_goal=options.bootstrap_after_goal,
     )
+
+
+def mean_score(results: np.ndarray) -> float:
+    """Mean final bonus points of the games."""
+    return float(results.mean()) if results.size else float("nan")
+
+
+def no_options(_options: MarioOptions) -> np.ndarray:
+    """Mario's compiled loop takes no option flags yet."""
+    return np.zeros(1, dtype=np.int64)
 
 
 def pursuit_options(options: PursuitOptions) -> np.ndarray:
@@ -178,8 +202,60 @@ PURSUIT = DomainSpec(
     },
 )
 
-DOMAINS = {spec.id: spec for spec in (SOCCER, PURSUIT)}
-ALIASES = {"soccer": "soccer-v1", "pursuit": "pursuit-v1"}
+MARIO_EVALUATION = dict(train_games=200_000, batch_games=10_000, test_games=1000, repetitions=50)
+"""MARIO.md's final evaluation (Experiment 3; the study's code ran 10 repetitions)."""
+
+MARIO = DomainSpec(
+    id="mario-v1",
+    name="mario",
+    n_states=mario_observe.N_STATES,
+    n_actions=mario_game.N_ACTIONS,
+    learners=1,
+    encode=mario_observe.encode,
+    decode=mario_observe.decode,
+    is_state=mario_observe.is_state,
+    state_doc=(
+        "(can_jump, on_ground, able_to_shoot, direction, close_enemies, mid_enemies, far_enemies, "
+        "obstacles, enemy_dx, enemy_dy): 0/1, 0/1, 0/1, 0-8, 0-255, 0-255, 0, 0-15, 0-21, 0-21"
+    ),
+    lower_is_better=False,
+    score_name="bonus points",
+    learner=MARIO_LEARNER,
+    options_type=MarioOptions,
+    play=mario_kernel.play,
+    episode_slots=mario_kernel.EPISODE_SLOTS,
+    score=mean_score,
+    options_array=no_options,
+    procedures={
+        "test": Procedure(
+            name="test",
+            train_games=7500,
+            batch_games=100,
+            test_games=0,
+            repetitions=1,
+            description="Participant test: 7,500 training games, the mean score of each 100-game batch",
+        ),
+        "evaluate": Procedure(
+            name="evaluate",
+            **MARIO_EVALUATION,
+            description=(
+                "Final evaluation: 200,000 training games, 1,000 greedy test games every 10,000, "
+                "50 repetitions"
+            ),
+        ),
+        "evaluate-exp3": Procedure(
+            name="evaluate-exp3",
+            **MARIO_EVALUATION,
+            description="Experiment 3 evaluation: the final evaluation (the two are the same for Mario)",
+        ),
+    },
+    conditions=("Q",),
+    trainer=mario_learn.mario_trainer,
+    replays=False,
+)
+
+DOMAINS = {spec.id: spec for spec in (SOCCER, PURSUIT, MARIO)}
+ALIASES = {"soccer": "soccer-v1", "pursuit": "pursuit-v1", "mario": "mario-v1"}
 
 
 def get_domain(name: str) -> DomainSpec:

@@ -395,7 +395,14 @@ def test_unknown_fields_list_the_allowed_ones_and_suggest_a_near_one() -> None:
 def test_an_unknown_domain_lists_the_known_ones() -> None:
     assert problems(study_with(groups=[group(domain="socer-v1")])) == [
         "groups[0].domain: unknown domain 'socer-v1'; did you mean 'soccer-v1'?; "
-        "known domains: 'pursuit-v1', 'soccer-v1'"
+        "known domains: 'mario-v1', 'pursuit-v1', 'soccer-v1'"
+    ]
+
+
+def test_a_domain_refuses_the_conditions_it_does_not_offer_yet() -> None:
+    assert problems(study_with(groups=[group(domain="mario-v1", conditions=["QS", "QA"])])) == [
+        "groups[0].conditions[0]: mario-v1 does not offer 'QS' to participants yet (it trains only 'Q')",
+        "groups[0].conditions[1]: mario-v1 does not offer 'QA' to participants yet (it trains only 'Q')",
     ]
 
 

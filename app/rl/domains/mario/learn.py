@@ -1,15 +1,17 @@
 """A Watkins Q(lambda) agent learning Mario in the compiled loop (kernel_learn).
 
-The Q agent only, for now: the participant's functions reach Mario when the domain joins the
-registry. The tables start small and grow as the agent visits new states; ``table_bytes``
-says what they hold.
+The Q agent only, for now: the registry offers Mario's participant conditions once their
+hooks meet the growing rows. The tables start small and grow as the agent visits new states;
+``table_bytes`` says what they hold. ``mario_trainer`` is what the procedures train.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from app.rl.agents.config import MARIO_LEARNER, LearnerConfig
+from app.rl.agents.config import MARIO_LEARNER, AgentSpec, LearnerConfig
 from app.rl.agents.kernels import (
     CALLBACK_SLOTS,
     CONFIG_SLOTS,
@@ -20,7 +22,7 @@ from app.rl.agents.kernels import (
     STAT_SLOTS,
 )
 from app.rl.agents.state_index import StateIndex, grown_index, index_full, new_state_index, rows_used
-from app.rl.agents.tables import MAX_TILES, RAW, grown_learner, new_cache, new_learner
+from app.rl.agents.tables import MAX_TILES, RAW, WEIGHT_UPDATES, grown_learner, new_cache, new_learner
 from app.rl.domains.mario.game import N_ACTIONS
 from app.rl.domains.mario.kernel_learn import EPISODE_SLOTS, NEW_ROWS_PER_TICK, play
 from app.rl.domains.mario.kernel_state import new_game
@@ -108,7 +110,24 @@ class MarioAgent:
         """Ticks played so far."""
         return int(self.stats[S_STEPS])
 
+    @property
+    def env_steps(self) -> int:
+        """Ticks played so far (the procedures' name for them)."""
+        return self.ticks
+
+    @property
+    def q_updates(self) -> int:
+        """Weight updates so far."""
+        return int(self.learner.counters[WEIGHT_UPDATES])
+
     def table_bytes(self) -> int:
         """Bytes of the weights, their trace positions and the state index."""
         parts = (self.learner.q, self.learner.tr_pos, self.index.keys, self.index.rows)
         return sum(part.nbytes for part in parts)
+
+
+def mario_trainer(spec: AgentSpec, hooks: Any, rng: np.random.Generator) -> MarioAgent:
+    """The agent a procedure trains for ``spec`` (the registry offers Mario's Q agent only)."""
+    if spec.condition != "Q" or hooks is not None:
+        raise ValueError(f"mario-v1 trains the Q agent only so far, not {spec.condition}")
+    return MarioAgent(spec.learner, rng)
