@@ -61,11 +61,14 @@ def test_train_mario_runs_the_participant_test_in_the_sandbox(tmp_path):
     assert data["lower_is_better"] is False and data["env_steps"] > 7500 * 100
 
 
-def test_train_mario_refuses_what_it_cannot_train_yet(tmp_path):
+def test_train_mario_refuses_qa_for_now(tmp_path):
     agent = tmp_path / "agent.py"
-    agent.write_text("def similar(state, action):\n    return []\n")
-    result = CliRunner().invoke(main, ["train", "mario", "QS", "--agent", str(agent)])
-    assert result.exit_code != 0 and "mario-v1 trains only ['Q'] so far, not QS" in result.output
+    agent.write_text("def abstract(state):\n    return state[:4]\n")
+    result = CliRunner().invoke(main, ["train", "mario", "QA", "--agent", str(agent)])
+    assert (
+        result.exit_code != 0
+        and "mario-v1 trains only ['Q', 'QR', 'QS', 'QRS'] so far, not QA" in result.output
+    )
 
 
 def test_baselines_of_one_domain_write_only_its_files(tmp_path):

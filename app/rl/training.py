@@ -156,7 +156,7 @@ def new_trainer(
 ) -> Agent:
     """The agent one repetition trains: the domain's own, else the engine's dense Trainer."""
     if domain.trainer is not None:
-        agent: Agent = domain.trainer(spec, hooks, rng)
+        agent: Agent = domain.trainer(domain, spec, hooks, rng)
         return agent
     return Trainer(domain, spec, hooks, rng, compiled_hooks, memoise=memoise, cache=cache)
 

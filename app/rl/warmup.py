@@ -9,7 +9,7 @@ import numpy as np
 from app.rl.agents.config import AgentSpec
 from app.rl.agents.jit import cache_dir
 from app.rl.agents.tables import RAW, grown, new_cache
-from app.rl.domains.registry import DOMAINS
+from app.rl.domains.registry import DOMAINS, DomainSpec
 from app.rl.engine import worth_compiling
 from app.rl.hooks import load_hooks
 from app.rl.native import compile_hooks
@@ -35,6 +35,8 @@ def warm_all(mark: bool = True) -> float:
         trainer = new_trainer(domain, spec, None, np.random.default_rng(0))
         trainer.play(1, learning=True)
         trainer.play(1, learning=False)
+        if domain.trainer is not None and "QRS" in domain.conditions:
+            warm_own_hooks(domain)
     cache = new_cache(8, RAW, shaping=True, similar=True)
     cache.used[:] = cache.shape_keys.size
     grown(cache, 1)
@@ -42,6 +44,18 @@ def warm_all(mark: bool = True) -> float:
     if mark:
         mark_warm()
     return time.perf_counter() - started
+
+
+def warm_own_hooks(domain: DomainSpec) -> None:
+    """A game of a domain's own agent with Python hooks (what they call back compiles too)."""
+    hooks = load_hooks(warm_source(domain), "QRS", domain.rules)
+    spec = AgentSpec("QRS", domain.learner, domain.default_options())
+    new_trainer(domain, spec, hooks, np.random.default_rng(0)).play(1, learning=True)
+
+
+def warm_source(domain: DomainSpec) -> str:
+    """WARM_SOURCE for the domain's state shape."""
+    return WARM_SOURCE.format(state=", ".join(["0"] * len(domain.decode(0))))
 
 
 def mark_warm() -> None:
@@ -55,10 +69,9 @@ def warm_native() -> None:
     """Compile the cached parts of the participant-function compiler (codecs, pair store,
     tile numbering) for the domains whose hooks are compiled."""
     for domain in DOMAINS.values():
-        if not worth_compiling(domain) or "QRS" not in domain.conditions:
-            continue
-        source = WARM_SOURCE.format(state=", ".join(["0"] * len(domain.decode(0))))
-        compile_hooks(load_hooks(source, "QRS", domain.rules), domain)
+        if domain.trainer is not None or not worth_compiling(domain):
+            continue  # a domain's own agent keeps the hooks in Python
+        compile_hooks(load_hooks(warm_source(domain), "QRS", domain.rules), domain)
         compile_hooks(load_hooks(WARM_TILES, "QA", domain.rules, tile_coding=True), domain)
 
 

@@ -3,67 +3,21 @@ MarioEnv, the same again when its tables start tiny and grow, and learning that 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pytest
 
-from app.rl.agents.config import MARIO_LEARNER, LearnerConfig
+from app.rl.agents.config import MARIO_LEARNER
 from app.rl.agents.state_index import row_of_key
 from app.rl.agents.tables import LIVE_TRACES
-from app.rl.domains.mario import MarioEnv
 from app.rl.domains.mario import learn as mario_learn
-from app.rl.domains.mario.game import N_ACTIONS
 from app.rl.domains.mario.learn import MarioAgent
-from app.rl.domains.mario.observe import encode
-from tests.fixtures.choices import choose
+from tests.fixtures.plain_mario import PlainWatkins, plain_games
 
 
-@dataclass
-class PlainWatkins:
-    """Watkins Q(lambda) with replacing traces, on dictionaries keyed by (state key, action)."""
-
-    config: LearnerConfig
-    q: dict[tuple[int, int], float] = field(default_factory=dict)
-    traces: dict[tuple[int, int], float] = field(default_factory=dict)
-
-    def values(self, s: int) -> list[float]:
-        return [self.q.get((s, a), 0.0) for a in range(N_ACTIONS)]
-
-    def update(self, s: int, a: int, reward: float, s2: int, terminal: bool) -> None:
-        target = reward if terminal else reward + self.config.gamma * max(self.values(s2))
-        delta = target - self.q.get((s, a), 0.0)
-        self.traces[(s, a)] = 1.0
-        step = self.config.alpha * delta
-        for pair, e in self.traces.items():
-            self.q[pair] = self.q.get(pair, 0.0) + step * e
-
-    def after_choice(self, greedy: bool) -> None:
-        factor = self.config.gamma * self.config.lam if greedy else 0.0
-        decayed = {pair: e * factor for pair, e in self.traces.items()}
-        self.traces = {p: e for p, e in decayed.items() if e >= self.config.trace_cutoff and factor > 0.0}
-
-
-def plain_games(n_games: int, seed: int) -> tuple[list[int], PlainWatkins]:
-    """``n_games`` learning games of the plain learner on MarioEnv; their scores."""
-    rng, env, learner = np.random.default_rng(seed), MarioEnv(), PlainWatkins(MARIO_LEARNER)
-    epsilon, scores = MARIO_LEARNER.epsilon, []
-    for _ in range(n_games):
-        state, _ = env.reset(rng=rng)
-        s = encode(state)
-        a, _ = choose(learner.values(s), epsilon, rng)
-        while True:
-            state, reward, terminated, _, info = env.step(a)
-            s2 = encode(state)
-            learner.update(s, a, reward, s2, terminated)
-            if terminated:
-                scores.append(info["score"])
-                learner.traces = {}
-                break
-            a, greedy = choose(learner.values(s2), epsilon, rng)
-            learner.after_choice(greedy)
-            s = s2
-    return scores, learner
+def plain_watkins_games(n_games: int, seed: int) -> tuple[list[int], PlainWatkins]:
+    """``n_games`` learning games of the plain Q learner; their scores and the learner."""
+    learner = PlainWatkins(MARIO_LEARNER)
+    return plain_games(n_games, seed, learner), learner
 
 
 def assert_same_weights(agent: MarioAgent, plain: PlainWatkins) -> None:
@@ -77,7 +31,7 @@ def assert_same_weights(agent: MarioAgent, plain: PlainWatkins) -> None:
 
 
 def test_the_compiled_agent_plays_and_learns_as_the_plain_learner():
-    scores, plain = plain_games(3, seed=5)
+    scores, plain = plain_watkins_games(3, seed=5)
     agent = MarioAgent(rng=np.random.default_rng(5))
     assert agent.play(3).tolist() == scores
     assert_same_weights(agent, plain)

@@ -12,6 +12,7 @@ from app.rl.agents.state_index import (
     StateIndex,
     grown_index,
     index_full,
+    key_of_row,
     new_state_index,
     row_for_key,
     row_of_key,
@@ -68,6 +69,9 @@ def test_the_index_agrees_with_a_dict_that_numbers_keys_by_first_visit(capacity,
         assert 2 * rows_used(index) <= index.keys.size
     assert pairs(index) == model and rows_used(index) == len(model)
     assert all(row_of_key(index, key) == row for key, row in model.items())
+    assert all(key_of_row(index, row) == key for key, row in model.items()), "the way back"
+    with pytest.raises(IndexError):
+        key_of_row(index, len(model))
 
 
 def test_rows_are_numbered_in_order_of_first_visit_inside_a_compiled_loop() -> None:

@@ -5,6 +5,9 @@ open-addressing hash table (linear probing, ``tables.probe``) that gives each st
 next row number the first time it is seen (0, 1, 2, ...), so the dense-row kernels work
 with rows = visited states. A key's row never changes, not even when the table grows.
 
+``row_keys`` is the way back, row to key, for the Python side: the participant's functions
+are asked about states, not rows.
+
 The table is at most half full: ``row_for_key`` refuses the insert that would pass that, so
 a probe always meets an empty slot and ends. A loop checks ``index_full`` before each
 iteration and returns to Python, which swaps in ``grown_index``, as with ``short_of_room``.
@@ -30,6 +33,7 @@ class StateIndex(NamedTuple):
 
     keys: np.ndarray  # int64 [capacity]: a state key >= 0, or EMPTY
     rows: np.ndarray  # int64 [capacity]: that key's row number, EMPTY with the key
+    row_keys: np.ndarray  # int64 [capacity // 2]: the key of each row given so far
     counters: np.ndarray  # int64 INDEX_SLOTS
 
 
@@ -40,6 +44,7 @@ def new_state_index(capacity: int) -> StateIndex:
     return StateIndex(
         keys=np.full(capacity, EMPTY, dtype=np.int64),
         rows=np.full(capacity, EMPTY, dtype=np.int64),
+        row_keys=np.full(capacity // 2, EMPTY, dtype=np.int64),
         counters=INDEX_SLOTS.zeros(),
     )
 
@@ -71,6 +76,7 @@ def row_for_key(index, key):  # type: ignore[no-untyped-def]
         raise ValueError("state index full: grow it (index_full) before the iteration")
     index.keys[i] = key
     index.rows[i] = used
+    index.row_keys[used] = key
     index.counters[USED_ROWS] = used + 1
     return used
 
@@ -90,5 +96,13 @@ def grown_index(index: StateIndex) -> StateIndex:
     """A copy with twice the capacity, every key keeping its row number."""
     bigger = new_state_index(index.keys.size * 2)
     rehash(index.keys, (index.rows,), bigger.keys, (bigger.rows,))
+    bigger.row_keys[: index.row_keys.size] = index.row_keys
     bigger.counters[:] = index.counters
     return bigger
+
+
+def key_of_row(index: StateIndex, row: int) -> int:
+    """The state key that was given ``row`` (IndexError for a row not given yet)."""
+    if not 0 <= row < rows_used(index):
+        raise IndexError(f"row {row} has not been given to a state (rows used: {rows_used(index)})")
+    return int(index.row_keys[row])

@@ -22,7 +22,6 @@ from app.rl.agents.slots import Slots
 from app.rl.domains import pursuit, pursuit_kernel, soccer, soccer_kernel
 from app.rl.domains.mario import game as mario_game
 from app.rl.domains.mario import kernel_learn as mario_kernel
-from app.rl.domains.mario import learn as mario_learn
 from app.rl.domains.mario import observe as mario_observe
 from app.rl.hooks import DomainRules
 from app.rl.procedure import Procedure
@@ -53,10 +52,12 @@ class DomainSpec:
     conditions: tuple[str, ...] = CONDITIONS
     """The agents it can train (Q always; the others need the domain's hooks)."""
     trainer: Callable[..., Any] | None = None
-    """Makes the agent a procedure trains, from (spec, hooks, rng); None: the engine's Trainer
+    """Makes the agent a procedure trains, from (domain, spec, hooks, rng); None: the engine's Trainer
     over a dense table of ``n_states`` rows."""
     replays: bool = True
     """Whether a run can record a greedy game ("Watch a game")."""
+    studies: bool = True
+    """Whether studies may use it (participants need its templates and tutorial)."""
 
     @property
     def rules(self) -> DomainRules:
@@ -88,6 +89,14 @@ def soccer_options(options: SoccerOptions) -> np.ndarray:
         random_goal_potential=options.random_goal_potential,
         bootstrap_after_goal=options.bootstrap_after_goal,
     )
+
+
+def mario_trainer(domain: DomainSpec, spec: Any, hooks: Any, rng: np.random.Generator) -> Any:
+    """Mario's own agent (imported here, not above: it bridges hooks through the engine,
+    which imports this registry)."""
+    from app.rl.domains.mario.learn import mario_trainer as make
+
+    return make(domain, spec, hooks, rng)
 
 
 def mean_score(results: np.ndarray) -> float:
@@ -249,8 +258,9 @@ MARIO = DomainSpec(
             description="Experiment 3 evaluation: the final evaluation (the two are the same for Mario)",
         ),
     },
-    conditions=("Q",),
-    trainer=mario_learn.mario_trainer,
+    conditions=("Q", "QR", "QS", "QRS"),
+    trainer=mario_trainer,
+    studies=False,
     replays=False,
 )
 

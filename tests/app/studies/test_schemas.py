@@ -399,10 +399,10 @@ def test_an_unknown_domain_lists_the_known_ones() -> None:
     ]
 
 
-def test_a_domain_refuses_the_conditions_it_does_not_offer_yet() -> None:
-    assert problems(study_with(groups=[group(domain="mario-v1", conditions=["QS", "QA"])])) == [
-        "groups[0].conditions[0]: mario-v1 does not offer 'QS' to participants yet (it trains only 'Q')",
-        "groups[0].conditions[1]: mario-v1 does not offer 'QA' to participants yet (it trains only 'Q')",
+def test_a_domain_not_ready_for_participants_is_refused_with_why() -> None:
+    assert problems(study_with(groups=[group(domain="mario-v1", conditions=["QS"])])) == [
+        "groups[0].domain: mario-v1 is not offered to studies yet: its participant templates and "
+        "tutorial are still to come (sasslab train runs its agents)"
     ]
 
 

@@ -4,8 +4,12 @@ A state's packed key (kernel_observe) goes through the state index to a dense ro
 shared kernels (values, choose, td_update, after_choice) work on rows as on any RAW table;
 the weights have a row per visited state, not per possible one (3.65e10).
 
+The participant's functions are called with rows (C callbacks into Python, where rows
+become states again through the index's ``row_keys``); a similarity answer's states get
+rows as they are met, so a tick reserves room for a whole answer's.
+
 ``play`` returns GROW before a tick that could need a row the tables lack; the caller grows
-the index and the weights (``grown_learner``) and calls again, and the game goes on where
+the index, the weights (``grown_learner``) and the hook cache and calls again, and the game goes on where
 it stopped: the game in progress lives in ``g`` and its pending row and action in ``ep``.
 Each game draws its level seed and mode from ``rng`` as ``MarioEnv.reset`` does, then the
 choices draw from it as in the other domains.
@@ -13,10 +17,13 @@ choices draw from it as in the other domains.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from app.rl.agents.jit import hot, top
 from app.rl.agents.kernels import (
+    C_SIMILAR,
     C_TIES,
     FAILED,
     GROW,
@@ -24,13 +31,16 @@ from app.rl.agents.kernels import (
     P_EPSILON,
     S_STEPS,
     after_choice,
+    cache_full,
     choose,
     clear_traces,
+    shaped_reward,
     td_update,
     values,
 )
 from app.rl.agents.slots import Slots
 from app.rl.agents.state_index import USED_ROWS, index_full, row_for_key
+from app.rl.agents.tables import MAX_PAIRS
 from app.rl.domains.mario.env import N_LEVEL_SEEDS, N_MODES
 from app.rl.domains.mario.game import N_ACTIONS, RUNNING
 from app.rl.domains.mario.kernel import reset, tick
@@ -46,13 +56,24 @@ ACTION = EPISODE_SLOTS.index("action")
 NEW_ROWS_PER_TICK = 2
 """A tick meets at most two new states: a new game's first and the tick's next state."""
 
+ROW_BOUND = 1 << 24
+"""At most this many rows (visited or similar states): the shaping cache's keys are
+(row * actions + action) * ROW_BOUND + next row, as a dense domain's use its state count."""
+
 
 @hot
-def room_for_a_tick(learner, index):  # type: ignore[no-untyped-def]
-    """Whether the index and the weights have room for the states one tick may add."""
-    if index_full(index, NEW_ROWS_PER_TICK):
+def rows_a_tick_may_add(cfg):  # type: ignore[no-untyped-def]
+    """New rows one tick may need: its states', and a similarity answer's (each pair's state)."""
+    return NEW_ROWS_PER_TICK + (MAX_PAIRS if cfg[C_SIMILAR] else 0)
+
+
+@hot
+def room_for_a_tick(learner, index, cache, cfg):  # type: ignore[no-untyped-def]
+    """Whether the index, the weights and the hook cache have room for one more tick."""
+    reserve = rows_a_tick_may_add(cfg)
+    if index_full(index, reserve) or cache_full(cache, 1):
         return False
-    return index.counters[USED_ROWS] + NEW_ROWS_PER_TICK <= learner.q.shape[0]
+    return index.counters[USED_ROWS] + reserve <= learner.q.shape[0]
 
 
 @hot
@@ -90,7 +111,7 @@ def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, re
     eps = par[P_EPSILON] if learning else 0.0
     done = 0
     while done < n_games:
-        if not room_for_a_tick(learner, index):
+        if not room_for_a_tick(learner, index, cache, cfg):
             return GROW, done
         if ep[IN_GAME] == 0 and not start_game(ep, g, learner, index, cache, cfg, eps, rng, vals, rows, cbs):
             return FAILED, done
@@ -100,6 +121,9 @@ def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, re
         s2 = observed_row(g, index)
         terminal = g.game[STATUS] != RUNNING
         if learning:
+            reward = shaped_reward(cache, cfg, s, a, s2, reward, cbs)
+            if math.isnan(reward):
+                return FAILED, done
             status = td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
             if status != OK:
                 return FAILED, done

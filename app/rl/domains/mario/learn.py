@@ -1,13 +1,16 @@
 """A Watkins Q(lambda) agent learning Mario in the compiled loop (kernel_learn).
 
-The Q agent only, for now: the registry offers Mario's participant conditions once their
-hooks meet the growing rows. The tables start small and grow as the agent visits new states;
-``table_bytes`` says what they hold. ``mario_trainer`` is what the procedures train.
+Q, QR, QS and QRS: the participant's functions stay in Python and are asked about states,
+which the bridge makes from the rows the loop works on (``row_domain``). QA waits for the
+abstract rows to grow with the visited ones. The tables start small and grow as the agent
+visits new states; ``table_bytes`` says what they hold. ``mario_trainer`` is what the
+procedures train.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import replace
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -17,38 +20,78 @@ from app.rl.agents.kernels import (
     CONFIG_SLOTS,
     FAILED,
     GROW,
+    OK,
     PARAMETER_SLOTS,
     S_STEPS,
     STAT_SLOTS,
 )
-from app.rl.agents.state_index import StateIndex, grown_index, index_full, new_state_index, rows_used
-from app.rl.agents.tables import MAX_TILES, RAW, WEIGHT_UPDATES, grown_learner, new_cache, new_learner
+from app.rl.agents.state_index import (
+    StateIndex,
+    grown_index,
+    index_full,
+    key_of_row,
+    new_state_index,
+    row_for_key,
+    rows_used,
+)
+from app.rl.agents.tables import (
+    MAX_PAIRS,
+    MAX_TILES,
+    RAW,
+    WEIGHT_UPDATES,
+    grown,
+    grown_learner,
+    new_cache,
+    new_learner,
+    short_of_room,
+)
+from app.rl.domains.mario import observe
 from app.rl.domains.mario.game import N_ACTIONS
-from app.rl.domains.mario.kernel_learn import EPISODE_SLOTS, NEW_ROWS_PER_TICK, play
+from app.rl.domains.mario.kernel_learn import EPISODE_SLOTS, NEW_ROWS_PER_TICK, ROW_BOUND, play
 from app.rl.domains.mario.kernel_state import new_game
+from app.rl.engine import Bridge
+from app.rl.hooks import HookError, Hooks
+from app.rl.native import FaultWatch
+
+if TYPE_CHECKING:
+    from app.rl.domains.registry import DomainSpec
 
 FIRST_ROWS = 1 << 14
+CONDITIONS = ("Q", "QR", "QS", "QRS")
+"""The agents Mario trains so far."""
 
 
 class MarioAgent:
-    """One Q(lambda) learner, its state index, and the game it is playing."""
+    """One Q(lambda) learner, its state index, the game it is playing, and its hooks' bridge."""
 
-    def __init__(self, config: LearnerConfig = MARIO_LEARNER, rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self,
+        config: LearnerConfig = MARIO_LEARNER,
+        rng: np.random.Generator | None = None,
+        spec: AgentSpec | None = None,
+        hooks: Hooks | None = None,
+        domain: DomainSpec | None = None,
+    ) -> None:
+        """``spec`` names the condition (Q without it); ``hooks`` and ``domain`` its functions."""
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
+        features = (spec or AgentSpec("Q", config)).features
+        if features.abstracts:
+            raise ValueError("mario-v1 has no QA agent yet")
         self.index: StateIndex = new_state_index(2 * FIRST_ROWS)
         self.learner = new_learner(FIRST_ROWS, N_ACTIONS, config)
-        self.cache = new_cache(1, RAW, False, False)
+        self.cache = new_cache(1, RAW, shaping=features.uses_shaping, similar=features.uses_similar)
         self.cfg = CONFIG_SLOTS.pack(
             mode=RAW,
-            uses_shaping=0,
-            uses_similar=0,
+            uses_shaping=features.uses_shaping,
+            uses_similar=features.uses_similar,
             ties_random=config.ties_random,
             actions=N_ACTIONS,
-            states=1,
+            states=ROW_BOUND,
             direct_shaping=0,
             direct_similar=0,
         )
+        self.reserve = NEW_ROWS_PER_TICK + (MAX_PAIRS if features.uses_similar else 0)
         self.par = PARAMETER_SLOTS.pack(
             alpha=config.alpha,
             gamma=config.gamma,
@@ -56,7 +99,8 @@ class MarioAgent:
             lam=config.lam,
             trace_cutoff=config.trace_cutoff,
         )
-        self.cbs = CALLBACK_SLOTS.zeros()
+        self.bridge = Bridge(hooks, row_domain(domain, self), self.cache) if domain else None
+        self.cbs = self.bridge.addresses if self.bridge else CALLBACK_SLOTS.zeros()
         self.ep = EPISODE_SLOTS.zeros()
         self.game = new_game()
         self.stats = STAT_SLOTS.zeros()
@@ -68,37 +112,66 @@ class MarioAgent:
         scores = np.zeros(n_games, dtype=np.int64)
         done = 0
         while done < n_games:
-            status, ended = play(
-                n_games - done,
-                learning,
-                self.ep,
-                self.game,
-                self.learner,
-                self.index,
-                self.cache,
-                self.cfg,
-                self.par,
-                self.cbs,
-                self.rng,
-                scores[done:],
-                self.stats,
-                self.vals,
-                self.rows,
-            )
+            with FaultWatch():
+                status, ended = self._kernel(n_games - done, learning, scores[done:])
             done += ended
             if status == GROW:
                 self.grow()
-            elif status == FAILED:  # no hooks yet, so nothing can fail: a bug if it does
-                raise RuntimeError("the Mario loop failed without a participant function")
+            elif status == FAILED:
+                raise self._failure()
+            elif status != OK:
+                raise RuntimeError(f"unexpected kernel status {status}")
         return scores
 
+    def _kernel(self, n_games: int, learning: bool, scores: np.ndarray) -> tuple[int, int]:
+        """One call of the compiled loop."""
+        status, ended = play(
+            n_games,
+            learning,
+            self.ep,
+            self.game,
+            self.learner,
+            self.index,
+            self.cache,
+            self.cfg,
+            self.par,
+            self.cbs,
+            self.rng,
+            scores,
+            self.stats,
+            self.vals,
+            self.rows,
+        )
+        return int(status), int(ended)
+
+    def _failure(self) -> HookError:
+        """Why the loop stopped: the participant's error (the loop cannot fail without one)."""
+        if self.bridge is None or self.bridge.hooks is None:
+            return HookError(
+                "internal", "internal error: the Mario loop failed without a participant function"
+            )
+        self.ep[:] = 0  # the game in progress is abandoned with the run
+        return self.bridge.explain_fault(self.cache.fault)
+
     def grow(self) -> None:
-        """Double the index or the weights, whichever lacks room for the next tick."""
-        if index_full(self.index, NEW_ROWS_PER_TICK):
+        """Make room for the next tick: the index, the weights and the hook cache, as short."""
+        while index_full(self.index, self.reserve):
             self.index = grown_index(self.index)
         rows = self.learner.q.shape[0]
-        if rows_used(self.index) + NEW_ROWS_PER_TICK > rows:
+        if rows_used(self.index) + self.reserve > rows:
+            if rows >= ROW_BOUND:
+                raise HookError("limit", f"the agent met more than {ROW_BOUND:,} states")
             self.learner = grown_learner(self.learner, 2 * rows, self.config)
+        if any(short_of_room(self.cache, 1)):
+            self.cache = grown(self.cache, 1)
+
+    def state_of_row(self, row: int) -> observe.State:
+        """The state a row stands for (what the participant's functions are asked about)."""
+        return observe.decode(key_of_row(self.index, row))
+
+    def row_of_state(self, state: tuple[int, ...]) -> int:
+        """A state's row, given now if it is new (the loop reserved room for it)."""
+        return int(row_for_key(self.index, observe.encode(cast(observe.State, state))))
 
     @property
     def states_visited(self) -> int:
@@ -122,12 +195,19 @@ class MarioAgent:
 
     def table_bytes(self) -> int:
         """Bytes of the weights, their trace positions and the state index."""
-        parts = (self.learner.q, self.learner.tr_pos, self.index.keys, self.index.rows)
+        parts = (self.learner.q, self.learner.tr_pos, self.index.keys, self.index.rows, self.index.row_keys)
         return sum(part.nbytes for part in parts)
 
 
-def mario_trainer(spec: AgentSpec, hooks: Any, rng: np.random.Generator) -> MarioAgent:
-    """The agent a procedure trains for ``spec`` (the registry offers Mario's Q agent only)."""
-    if spec.condition != "Q" or hooks is not None:
-        raise ValueError(f"mario-v1 trains the Q agent only so far, not {spec.condition}")
-    return MarioAgent(spec.learner, rng)
+def row_domain(domain: DomainSpec, agent: MarioAgent) -> DomainSpec:
+    """The domain as the hooks' bridge sees it: a state number is a row of the agent's index."""
+    return replace(domain, encode=agent.row_of_state, decode=agent.state_of_row)
+
+
+def mario_trainer(
+    domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator
+) -> MarioAgent:
+    """The agent a procedure trains for ``spec``."""
+    if spec.condition not in CONDITIONS:
+        raise ValueError(f"mario-v1 trains {list(CONDITIONS)} so far, not {spec.condition}")
+    return MarioAgent(spec.learner, rng, spec, hooks, domain)
