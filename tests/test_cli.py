@@ -61,16 +61,6 @@ def test_train_mario_runs_the_participant_test_in_the_sandbox(tmp_path):
     assert data["lower_is_better"] is False and data["env_steps"] > 7500 * 100
 
 
-def test_train_mario_refuses_qa_for_now(tmp_path):
-    agent = tmp_path / "agent.py"
-    agent.write_text("def abstract(state):\n    return state[:4]\n")
-    result = CliRunner().invoke(main, ["train", "mario", "QA", "--agent", str(agent)])
-    assert (
-        result.exit_code != 0
-        and "mario-v1 trains only ['Q', 'QR', 'QS', 'QRS'] so far, not QA" in result.output
-    )
-
-
 def test_baselines_of_one_domain_write_only_its_files(tmp_path):
     result = run("baselines", "--domain", "soccer", "--repetitions", "1", "--out", str(tmp_path))
     assert result.exit_code == 0, result.output

@@ -71,10 +71,8 @@ class RunRequest:
             raise ValueError(f"condition must be one of {list(CONDITIONS)}, not {self.condition!r}")
         if features_of(self.condition.upper()).needs_source and not isinstance(self.source, str):
             raise ValueError(f"condition {self.condition} needs the participant's source")
-        if self.condition.upper() not in domain.conditions:
-            raise ValueError(
-                f"{domain.id} trains only {list(domain.conditions)} so far, not {self.condition.upper()}"
-            )
+        if self.tile_coding and not domain.tile_coding:
+            raise ValueError(f"{domain.id} has no tile coding (tile_coding must be false)")
         if self.replay and not domain.replays:
             raise ValueError(f"{domain.id} cannot record a game yet (replay must be false)")
         if self.procedure not in domain.procedures:

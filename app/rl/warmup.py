@@ -35,7 +35,7 @@ def warm_all(mark: bool = True) -> float:
         trainer = new_trainer(domain, spec, None, np.random.default_rng(0))
         trainer.play(1, learning=True)
         trainer.play(1, learning=False)
-        if domain.trainer is not None and "QRS" in domain.conditions:
+        if domain.trainer is not None:
             warm_own_hooks(domain)
     cache = new_cache(8, RAW, shaping=True, similar=True)
     cache.used[:] = cache.shape_keys.size

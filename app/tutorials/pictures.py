@@ -8,11 +8,14 @@ from __future__ import annotations
 
 from app.rl.domains import pursuit, soccer
 from app.rl.frames import PURSUIT_ID, SOCCER_ID, domain_id, frame_of
+from app.tutorials.mario import mario_pictures
 from app.tutorials.svg import svg_of
 
 
 def tutorial_pictures(domain: str) -> list[tuple[str, str]]:
     """(caption, svg) pairs that show a domain's rules on its tutorial page."""
+    if domain in ("mario", "mario-v1"):
+        return mario_pictures()
     if domain_id(domain) == SOCCER_ID:
         return soccer_pictures()
     return pursuit_pictures()

@@ -1,6 +1,6 @@
-"""Mario's QR, QS and QRS agents: the participant's functions asked about states (the bridge
+"""Mario's QA, QR, QS and QRS agents: the participant's functions asked about states (the bridge
 turns the loop's rows back into them), bit for bit as a plain-Python learner on MarioEnv,
-unchanged by growing tables; their mistakes reported with the line, and QA refused."""
+unchanged by growing tables; their mistakes reported with the line."""
 
 from __future__ import annotations
 
@@ -28,6 +28,13 @@ def shaping(state, action, next_state):
     return right + 0.5 * (bin(state[7]).count("1") - bin(next_state[7]).count("1"))
 """
 
+ABSTRACT = """
+def abstract(state):
+    # all but the fire flag and the enemy rings
+    can_jump, on_ground, shoot, direction, close, mid, far, obstacles, dx, dy = state
+    return (can_jump, on_ground, direction, obstacles, dx, dy)
+"""
+
 SIMILAR = """
 def similar(state, action):
     pairs = []
@@ -45,8 +52,8 @@ def hooks_for(condition: str, source: str) -> Hooks:
     return load_hooks(source, condition, MARIO.rules)
 
 
-def agent_for(condition: str, source: str, seed: int) -> Any:
-    spec = AgentSpec(condition, MARIO.learner, MarioOptions())
+def agent_for(condition: str, source: str, seed: int, options: MarioOptions | None = None) -> Any:
+    spec = AgentSpec(condition, MARIO.learner, options or MarioOptions())
     return new_trainer(MARIO, spec, hooks_for(condition, source), np.random.default_rng(seed))
 
 
@@ -54,6 +61,7 @@ def plain_for(condition: str, source: str) -> PlainWatkins:
     hooks = hooks_for(condition, source)
     return PlainWatkins(
         MARIO.learner,
+        abstract=hooks.abstract if condition == "QA" else None,
         shaping=hooks.shaping if "R" in condition else None,
         similar=hooks.similar if "S" in condition else None,
     )
@@ -63,7 +71,7 @@ def assert_same_weights(agent: MarioAgent, plain: PlainWatkins) -> None:
     """Every weight of the plain learner, bit for bit, at its state's row; the rest still 0."""
     touched = np.zeros(agent.learner.q.shape, dtype=bool)
     for (s, a), value in plain.q.items():
-        row = row_of_key(agent.index, s)
+        row = agent.bridge.abstract_ids[s] if plain.abstract else row_of_key(agent.index, s)
         assert row >= 0, s
         assert agent.learner.q[row, a] == value, (s, a)
         touched[row, a] = True
@@ -71,7 +79,8 @@ def assert_same_weights(agent: MarioAgent, plain: PlainWatkins) -> None:
 
 
 @pytest.mark.parametrize(
-    ("condition", "source"), [("QR", SHAPING), ("QS", SIMILAR), ("QRS", SHAPING + SIMILAR)]
+    ("condition", "source"),
+    [("QA", ABSTRACT), ("QR", SHAPING), ("QS", SIMILAR), ("QRS", SHAPING + SIMILAR)],
 )
 def test_the_hooked_agents_learn_as_the_plain_learner(condition: str, source: str) -> None:
     plain = plain_for(condition, source)
@@ -79,6 +88,27 @@ def test_the_hooked_agents_learn_as_the_plain_learner(condition: str, source: st
     agent = agent_for(condition, source, 7)
     assert agent.play(2).tolist() == scores
     assert_same_weights(agent, plain)
+
+
+def test_the_study_codes_qs_lambda_gives_the_similar_states_the_next_action() -> None:
+    quirk = MarioOptions(similar_next_action=True)
+    plain = plain_for("QS", SIMILAR)
+    plain.similar_next_action = True
+    scores = plain_games(2, 8, plain)
+    agent = agent_for("QS", SIMILAR, 8, quirk)
+    assert agent.play(2).tolist() == scores
+    assert_same_weights(agent, plain)
+    usual = agent_for("QS", SIMILAR, 8)
+    usual.play(2)
+    rows = min(usual.states_visited, agent.states_visited)
+    assert not np.array_equal(usual.learner.q[:rows], agent.learner.q[:rows]), "the option changes learning"
+
+
+def test_the_next_action_option_leaves_agents_without_similarity_alone() -> None:
+    quirk = MarioOptions(similar_next_action=True)
+    plain, quirky = agent_for("QR", SHAPING, 9), agent_for("QR", SHAPING, 9, quirk)
+    assert plain.play(2).tolist() == quirky.play(2).tolist()
+    assert np.array_equal(plain.learner.q, quirky.learner.q)
 
 
 def test_similar_states_never_visited_get_rows_of_their_own() -> None:
@@ -138,7 +168,27 @@ def test_a_similarity_that_names_no_mario_state_is_refused_with_its_line() -> No
     assert caught.value.function == "similar" and caught.value.line == 2
 
 
-def test_qa_is_refused_until_its_rows_can_grow() -> None:
-    source = "def abstract(state):\n    return state[:4]\n"
-    with pytest.raises(ValueError, match=r"trains only \['Q', 'QR', 'QS', 'QRS'\] so far, not QA"):
-        RunRequest.from_dict({"domain": "mario-v1", "condition": "QA", "source": source})
+def test_qa_keeps_a_weight_row_per_abstract_state_and_grows_its_map() -> None:
+    roomy = agent_for("QA", ABSTRACT, 6)
+    expected = roomy.play(3)
+    tiny_rows = mario_learn.FIRST_ROWS
+    try:
+        mario_learn.FIRST_ROWS = 4
+        tiny = agent_for("QA", ABSTRACT, 6)
+    finally:
+        mario_learn.FIRST_ROWS = tiny_rows
+    assert tiny.cache.row_of.size == 4
+    assert tiny.play(3).tolist() == expected.tolist()
+    abstract_rows = len(roomy.bridge.abstract_ids)
+    assert 10 < abstract_rows < roomy.states_visited, "many visited states share an abstract row"
+    assert np.array_equal(tiny.learner.q[:abstract_rows], roomy.learner.q[:abstract_rows])
+    assert not roomy.learner.q[abstract_rows:].any()
+    visited = tiny.states_visited
+    assert np.array_equal(tiny.cache.row_of[:visited], roomy.cache.row_of[:visited])
+    assert tiny.cache.row_of.size >= visited and (tiny.cache.row_of[:visited] >= 0).mean() > 0.9
+
+
+def test_tile_coding_is_refused_for_mario() -> None:
+    source = "def tiles(state):\n    return [(0, state[0])]\n"
+    with pytest.raises(ValueError, match="mario-v1 has no tile coding"):
+        RunRequest.from_dict({"domain": "mario-v1", "condition": "QA", "source": source, "tile_coding": True})

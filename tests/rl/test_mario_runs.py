@@ -63,7 +63,10 @@ def test_the_participant_test_streams_75_points_that_improve():
 @pytest.mark.parametrize(
     ("fields", "message"),
     [
-        ({"condition": "QA", "source": "def abstract(state):\n    return state\n"}, "so far, not QA"),
+        (
+            {"condition": "QA", "source": "def abstract(state):\n    return state\n", "tile_coding": True},
+            "no tile",
+        ),
         ({"condition": "Q", "replay": True}, "cannot record a game yet"),
         ({"condition": "Q", "procedure": "evaluate-exp2"}, "procedure must be one of"),
         ({"condition": "Q", "options": {"study_timing": True}}, "option 'study_timing'"),

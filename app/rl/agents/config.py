@@ -108,7 +108,11 @@ class PursuitOptions:
 
 @dataclass(frozen=True)
 class MarioOptions:
-    """Mario's study options: none yet (the QS(lambda) quirk joins with the QS hooks)."""
+    """Mario's study options; the named differences from the study's code default off."""
+
+    similar_next_action: bool = False
+    """Study code: QS(lambda) gave each similar pair the next action instead of its own
+    (STUDY.md section 7), choosing that action before the update."""
 
 
 @dataclass(frozen=True)

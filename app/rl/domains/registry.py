@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from app.rl.agents.config import (
-    CONDITIONS,
     MARIO_LEARNER,
     PURSUIT_LEARNER,
     SOCCER_LEARNER,
@@ -49,8 +48,6 @@ class DomainSpec:
     score: Callable[[np.ndarray], float]
     options_array: Callable[[Any], np.ndarray]
     procedures: dict[str, Procedure] = field(default_factory=dict)
-    conditions: tuple[str, ...] = CONDITIONS
-    """The agents it can train (Q always; the others need the domain's hooks)."""
     trainer: Callable[..., Any] | None = None
     """Makes the agent a procedure trains, from (domain, spec, hooks, rng); None: the engine's Trainer
     over a dense table of ``n_states`` rows."""
@@ -58,6 +55,8 @@ class DomainSpec:
     """Whether a run can record a greedy game ("Watch a game")."""
     studies: bool = True
     """Whether studies may use it (participants need its templates and tutorial)."""
+    tile_coding: bool = True
+    """Whether QA may be written as tiles(state)."""
 
     @property
     def rules(self) -> DomainRules:
@@ -104,9 +103,9 @@ def mean_score(results: np.ndarray) -> float:
     return float(results.mean()) if results.size else float("nan")
 
 
-def no_options(_options: MarioOptions) -> np.ndarray:
-    """Mario's compiled loop takes no option flags yet."""
-    return np.zeros(1, dtype=np.int64)
+def mario_options(options: MarioOptions) -> np.ndarray:
+    """The compiled loop's option flags."""
+    return mario_kernel.OPTION_SLOTS.pack(similar_next_action=options.similar_next_action)
 
 
 def pursuit_options(options: PursuitOptions) -> np.ndarray:
@@ -234,7 +233,7 @@ MARIO = DomainSpec(
     play=mario_kernel.play,
     episode_slots=mario_kernel.EPISODE_SLOTS,
     score=mean_score,
-    options_array=no_options,
+    options_array=mario_options,
     procedures={
         "test": Procedure(
             name="test",
@@ -258,9 +257,9 @@ MARIO = DomainSpec(
             description="Experiment 3 evaluation: the final evaluation (the two are the same for Mario)",
         ),
     },
-    conditions=("Q", "QR", "QS", "QRS"),
     trainer=mario_trainer,
     studies=False,
+    tile_coding=False,
     replays=False,
 )
 

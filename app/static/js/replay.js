@@ -5,10 +5,11 @@
    move counter, what happened in the move, the game's outcome). It returns
    {show(index), play(), pause(), destroy()}.
 
-   replay = {"domain": "soccer-v1" | "pursuit-v1", "frames": [...], "outcome": "...",
+   replay = {"domain": "soccer-v1" | "pursuit-v1" | "mario-v1", "frames": [...], "outcome": "...",
              "truncated": bool, "moves": n}; the frame formats are described in
    app/rl/frames.py; app/tutorials/svg.py draws the SVG pictures this canvas imitates (same colours, same letters),
-   so that the tutorial's pictures and the player look alike.
+   so that the tutorial's pictures and the player look alike. Other domains register their
+   own drawing in window.SasslabReplayDomains (replay-mario.js, loaded before this file).
 
    No libraries: the page may be used offline, and the player must stay small. */
 (function (root) {
@@ -252,8 +253,34 @@
     return element("button", { type: "button", class: "button", title: title, "aria-label": title }, label);
   }
 
+  // A registered domain's drawing, or the board games' (soccer, pursuit) of this file.
+  function drawerOf(replay) {
+    const registered = (root.SasslabReplayDomains || {})[replay.domain];
+    if (registered) {
+      return {
+        geometry: registered.geometry(replay),
+        draw: function (ctx, geo, frame, index) { registered.draw(ctx, geo, frame, replay, index); },
+        describe: registered.describe,
+        counter: function (index, frames) { return registered.unit + frames[index].t + " of " + frames[frames.length - 1].t; },
+        frameMs: registered.frameMs,
+      };
+    }
+    const domain = replay.domain;
+    return {
+      geometry: geometry(domain),
+      draw: function (ctx, geo, frame) {
+        if (domain === "soccer-v1") drawSoccer(ctx, geo, frame);
+        else drawPursuit(ctx, geo, frame);
+      },
+      describe: function (frame) { return describeMove(domain, frame); },
+      counter: function (index, frames) { return counterText(domain, index, frames); },
+      frameMs: FRAME_MS[domain],
+    };
+  }
+
   function check(replay) {
-    if (!replay || !BOARDS[replay.domain] || !Array.isArray(replay.frames) || replay.frames.length === 0) {
+    const known = replay && (BOARDS[replay.domain] || (root.SasslabReplayDomains || {})[replay.domain]);
+    if (!known || !Array.isArray(replay.frames) || replay.frames.length === 0) {
       throw new Error("not a replay this player can show");
     }
   }
@@ -261,8 +288,8 @@
   function mount(container, replay) {
     check(replay);
     const frames = replay.frames;
-    const domain = replay.domain;
-    const geo = geometry(domain);
+    const drawer = drawerOf(replay);
+    const geo = drawer.geometry;
     const state = { index: 0, timer: null, speed: 1 };
 
     // Built once; show() only redraws and rewrites the texts.
@@ -311,11 +338,10 @@
       state.index = Math.max(0, Math.min(frames.length - 1, index));
       const frame = frames[state.index];
       ctx.clearRect(0, 0, geo.width, geo.height);
-      if (domain === "soccer-v1") drawSoccer(ctx, geo, frame);
-      else drawPursuit(ctx, geo, frame);
+      drawer.draw(ctx, geo, frame, state.index);
       slider.value = String(state.index);
-      counter.textContent = counterText(domain, state.index, frames);
-      const words = describeMove(domain, frame);
+      counter.textContent = drawer.counter(state.index, frames);
+      const words = drawer.describe(frame);
       move.textContent = words;
       canvas.setAttribute("aria-label", counter.textContent + ". " + words);
     }
@@ -326,7 +352,7 @@
         return;
       }
       show(state.index + 1);
-      state.timer = window.setTimeout(tick, FRAME_MS[domain] / state.speed);
+      state.timer = window.setTimeout(tick, drawer.frameMs / state.speed);
     }
 
     function play() {
@@ -334,7 +360,7 @@
       if (state.index >= frames.length - 1) show(0); // playing a finished game starts it again
       toggle.textContent = "\u275A\u275A Pause";
       move.setAttribute("aria-live", "off"); // a screen reader hears the moves when paused, not a flood
-      state.timer = window.setTimeout(tick, FRAME_MS[domain] / state.speed);
+      state.timer = window.setTimeout(tick, drawer.frameMs / state.speed);
     }
 
     function pause() {

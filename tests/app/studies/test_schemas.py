@@ -32,7 +32,7 @@ from app.studies.service import definition_sha256
 
 TEMPLATES_DIR = STUDIES_DIR.parent / "templates"
 STUDY_FILES = sorted(STUDIES_DIR.glob("*.toml"))
-START_STATES = {"soccer": (1, 4, 6, 3, 1), "pursuit": (3, -2, 4, 1)}
+START_STATES = {"soccer": (1, 4, 6, 3, 1), "pursuit": (3, -2, 4, 1), "mario": (1, 1, 1, 4, 32, 0, 0, 7, 11, 10)}
 QUICK = settings(max_examples=40, deadline=None)
 
 
@@ -217,7 +217,7 @@ def test_every_session_of_the_built_in_studies_has_a_tutorial() -> None:
         assert tutorial_text(domain, condition, tile_coding=tiles).startswith("# ")
 
 
-@pytest.mark.parametrize("domain", ["soccer", "pursuit"])
+@pytest.mark.parametrize("domain", ["soccer", "pursuit", "mario"])
 @pytest.mark.parametrize("condition", ["QA", "QR", "QS", "QRS"])
 def test_each_participant_condition_has_a_tutorial(domain: str, condition: str) -> None:
     text = tutorial_text(f"{domain}-v1", condition)

@@ -46,6 +46,11 @@ from app.rl.domains.mario.game import N_ACTIONS, RUNNING
 from app.rl.domains.mario.kernel import reset, tick
 from app.rl.domains.mario.kernel_observe import observe
 from app.rl.domains.mario.kernel_state import BONUS, STATUS
+from app.rl.domains.mario.kernel_update import update_with_next_action
+
+OPTION_SLOTS = Slots(np.int64, ("similar_next_action",))
+"""The study options the loop reads (MarioOptions)."""
+O_SIMILAR_NEXT_ACTION = OPTION_SLOTS.index("similar_next_action")
 
 EPISODE_SLOTS = Slots(np.int64, ("in_game", "row", "action"))
 """The game in progress between calls: whether there is one, its state's row, the action."""
@@ -103,12 +108,16 @@ def start_game(ep, g, learner, index, cache, cfg, eps, rng, vals, rows, cbs):  #
 
 
 @top
-def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, results, stats, vals, rows):  # type: ignore[no-untyped-def]
+def play(  # type: ignore[no-untyped-def]
+    n_games, learning, ep, g, learner, index, cache, cfg, par, opts, cbs, rng, results, stats, vals, rows
+):
     """Play until ``n_games`` end (learning or greedy); (status, games ended).
 
     Each ended game's score (its final bonus total) goes to ``results``.
     """
     eps = par[P_EPSILON] if learning else 0.0
+    # The study code's QS(lambda) chooses the next action before the update (kernel_update).
+    choose_first = learning and opts[O_SIMILAR_NEXT_ACTION] != 0 and cfg[C_SIMILAR] != 0
     done = 0
     while done < n_games:
         if not room_for_a_tick(learner, index, cache, cfg):
@@ -120,11 +129,21 @@ def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, re
         stats[S_STEPS] += 1
         s2 = observed_row(g, index)
         terminal = g.game[STATUS] != RUNNING
+        action, greedy = a, True
+        if choose_first and not terminal:
+            action, greedy = decide(learner, cache, cfg, s2, eps, rng, vals, rows, cbs)
+            if action < 0:
+                return FAILED, done
         if learning:
             reward = shaped_reward(cache, cfg, s, a, s2, reward, cbs)
             if math.isnan(reward):
                 return FAILED, done
-            status = td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
+            if choose_first:
+                status = update_with_next_action(
+                    learner, cache, cfg, par, s, a, reward, s2, terminal, action, vals, rows, cbs
+                )
+            else:
+                status = td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
             if status != OK:
                 return FAILED, done
         if terminal:
@@ -133,9 +152,10 @@ def play(n_games, learning, ep, g, learner, index, cache, cfg, par, cbs, rng, re
             ep[IN_GAME] = 0
             clear_traces(learner)
             continue
-        action, greedy = decide(learner, cache, cfg, s2, eps, rng, vals, rows, cbs)
-        if action < 0:
-            return FAILED, done
+        if not choose_first:
+            action, greedy = decide(learner, cache, cfg, s2, eps, rng, vals, rows, cbs)
+            if action < 0:
+                return FAILED, done
         if learning:
             after_choice(learner, par, greedy)
         ep[ROW], ep[ACTION] = s2, action

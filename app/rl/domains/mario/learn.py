@@ -1,10 +1,10 @@
 """A Watkins Q(lambda) agent learning Mario in the compiled loop (kernel_learn).
 
-Q, QR, QS and QRS: the participant's functions stay in Python and are asked about states,
-which the bridge makes from the rows the loop works on (``row_domain``). QA waits for the
-abstract rows to grow with the visited ones. The tables start small and grow as the agent
-visits new states; ``table_bytes`` says what they hold. ``mario_trainer`` is what the
-procedures train.
+Q, QA, QR, QS and QRS: the participant's functions stay in Python and are asked about
+states, which the bridge makes from the rows the loop works on (``row_domain``). QA's
+weights have a row per abstract state; its map from visited rows grows with the weights.
+The tables start small and grow as the agent visits new states; ``table_bytes`` says what
+they hold. ``mario_trainer`` is what the procedures train.
 """
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from app.rl.agents.config import MARIO_LEARNER, AgentSpec, LearnerConfig
+from app.rl.agents.config import MARIO_LEARNER, AgentSpec, LearnerConfig, MarioOptions
 from app.rl.agents.kernels import (
+    C_MODE,
     CALLBACK_SLOTS,
     CONFIG_SLOTS,
     FAILED,
@@ -35,6 +36,8 @@ from app.rl.agents.state_index import (
     rows_used,
 )
 from app.rl.agents.tables import (
+    ABSTRACT,
+    EMPTY,
     MAX_PAIRS,
     MAX_TILES,
     RAW,
@@ -47,7 +50,13 @@ from app.rl.agents.tables import (
 )
 from app.rl.domains.mario import observe
 from app.rl.domains.mario.game import N_ACTIONS
-from app.rl.domains.mario.kernel_learn import EPISODE_SLOTS, NEW_ROWS_PER_TICK, ROW_BOUND, play
+from app.rl.domains.mario.kernel_learn import (
+    EPISODE_SLOTS,
+    NEW_ROWS_PER_TICK,
+    OPTION_SLOTS,
+    ROW_BOUND,
+    play,
+)
 from app.rl.domains.mario.kernel_state import new_game
 from app.rl.engine import Bridge
 from app.rl.hooks import HookError, Hooks
@@ -57,8 +66,6 @@ if TYPE_CHECKING:
     from app.rl.domains.registry import DomainSpec
 
 FIRST_ROWS = 1 << 14
-CONDITIONS = ("Q", "QR", "QS", "QRS")
-"""The agents Mario trains so far."""
 
 
 class MarioAgent:
@@ -76,13 +83,14 @@ class MarioAgent:
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
         features = (spec or AgentSpec("Q", config)).features
-        if features.abstracts:
-            raise ValueError("mario-v1 has no QA agent yet")
+        mode = ABSTRACT if features.abstracts else RAW
         self.index: StateIndex = new_state_index(2 * FIRST_ROWS)
         self.learner = new_learner(FIRST_ROWS, N_ACTIONS, config)
-        self.cache = new_cache(1, RAW, shaping=features.uses_shaping, similar=features.uses_similar)
+        # QA's cache maps each visited row to its abstract row: as many entries as weight rows.
+        rows_of = FIRST_ROWS if mode == ABSTRACT else 1
+        self.cache = new_cache(rows_of, mode, shaping=features.uses_shaping, similar=features.uses_similar)
         self.cfg = CONFIG_SLOTS.pack(
-            mode=RAW,
+            mode=mode,
             uses_shaping=features.uses_shaping,
             uses_similar=features.uses_similar,
             ties_random=config.ties_random,
@@ -98,6 +106,10 @@ class MarioAgent:
             epsilon=config.epsilon,
             lam=config.lam,
             trace_cutoff=config.trace_cutoff,
+        )
+        options = spec.options if spec is not None else MarioOptions()
+        self.opts = OPTION_SLOTS.pack(
+            similar_next_action=isinstance(options, MarioOptions) and options.similar_next_action
         )
         self.bridge = Bridge(hooks, row_domain(domain, self), self.cache) if domain else None
         self.cbs = self.bridge.addresses if self.bridge else CALLBACK_SLOTS.zeros()
@@ -135,6 +147,7 @@ class MarioAgent:
             self.cache,
             self.cfg,
             self.par,
+            self.opts,
             self.cbs,
             self.rng,
             scores,
@@ -162,6 +175,8 @@ class MarioAgent:
             if rows >= ROW_BOUND:
                 raise HookError("limit", f"the agent met more than {ROW_BOUND:,} states")
             self.learner = grown_learner(self.learner, 2 * rows, self.config)
+        if self.cfg[C_MODE] == ABSTRACT and self.cache.row_of.size < self.learner.q.shape[0]:
+            self.cache = self.cache._replace(row_of=grown_row_of(self.cache.row_of, self.learner.q.shape[0]))
         if any(short_of_room(self.cache, 1)):
             self.cache = grown(self.cache, 1)
 
@@ -199,6 +214,13 @@ class MarioAgent:
         return sum(part.nbytes for part in parts)
 
 
+def grown_row_of(row_of: np.ndarray, size: int) -> np.ndarray:
+    """QA's visited-row -> abstract-row map with ``size`` entries, the new ones unknown."""
+    bigger = np.full(size, EMPTY, dtype=np.int64)
+    bigger[: row_of.size] = row_of
+    return bigger
+
+
 def row_domain(domain: DomainSpec, agent: MarioAgent) -> DomainSpec:
     """The domain as the hooks' bridge sees it: a state number is a row of the agent's index."""
     return replace(domain, encode=agent.row_of_state, decode=agent.state_of_row)
@@ -208,6 +230,6 @@ def mario_trainer(
     domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator
 ) -> MarioAgent:
     """The agent a procedure trains for ``spec``."""
-    if spec.condition not in CONDITIONS:
-        raise ValueError(f"mario-v1 trains {list(CONDITIONS)} so far, not {spec.condition}")
+    if spec.tile_coding:
+        raise ValueError("mario-v1 has no tile coding")
     return MarioAgent(spec.learner, rng, spec, hooks, domain)
