@@ -32,7 +32,11 @@ from app.studies.service import definition_sha256
 
 TEMPLATES_DIR = STUDIES_DIR.parent / "templates"
 STUDY_FILES = sorted(STUDIES_DIR.glob("*.toml"))
-START_STATES = {"soccer": (1, 4, 6, 3, 1), "pursuit": (3, -2, 4, 1), "mario": (1, 1, 1, 4, 32, 0, 0, 7, 11, 10)}
+START_STATES = {
+    "soccer": (1, 4, 6, 3, 1),
+    "pursuit": (3, -2, 4, 1),
+    "mario": (1, 1, 1, 4, 32, 0, 0, 7, 11, 10),
+}
 QUICK = settings(max_examples=40, deadline=None)
 
 
