@@ -73,8 +73,6 @@ class RunRequest:
             raise ValueError(f"condition {self.condition} needs the participant's source")
         if self.tile_coding and not domain.tile_coding:
             raise ValueError(f"{domain.id} has no tile coding (tile_coding must be false)")
-        if self.replay and not domain.replays:
-            raise ValueError(f"{domain.id} cannot record a game yet (replay must be false)")
         if self.procedure not in domain.procedures:
             raise ValueError(f"procedure must be one of {sorted(domain.procedures)}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
@@ -213,9 +211,13 @@ def memo_writer(out: BinaryIO | None) -> Callable[[int, Agent], None]:
 
 def replay_of(request: RunRequest, result: RunResult, trainer: Agent) -> dict[str, Any]:
     """One greedy game of the last repetition's agent, from a generator of the run's seed."""
-    assert isinstance(trainer, Trainer), "check() refuses replays of domains that have none"
     repetition = request.first_repetition + len(result.curves) - 1
-    return play_replay(trainer, replay_rng(request.seed, repetition)).as_dict()
+    rng = replay_rng(request.seed, repetition)
+    domain = get_domain(request.domain)
+    if domain.replay is not None:
+        return domain.replay(trainer, rng)
+    assert isinstance(trainer, Trainer), "a domain with its own agent records its own replay"
+    return play_replay(trainer, rng).as_dict()
 
 
 def batch_record(batch: Batch) -> dict[str, Any]:

@@ -263,7 +263,6 @@ class Group(StudyModel):
         yield from _prefixed(("conditions",), cls.condition_problems(raw.get("conditions")))
         spec = _known_domain(raw.get("domain"))
         if spec is not None:
-            yield from cls.offered_problems(spec)
             yield from _prefixed(("options",), cls.option_problems(raw.get("options"), spec))
             if raw.get("tile_coding") is True:
                 yield from cls.tile_coding_problems(spec, raw.get("conditions"))
@@ -306,16 +305,6 @@ class Group(StudyModel):
             elif condition not in PARTICIPANT_CONDITIONS:
                 yield (index,), f"unknown condition {condition!r}; allowed: {allowed}"
         yield from _duplicates(_strings(conditions), "listed at conditions")
-
-    @classmethod
-    def offered_problems(cls, spec: DomainSpec) -> Iterator[Problem]:
-        """A domain studies cannot use yet (its participant templates and tutorial are missing)."""
-        if not spec.studies:
-            yield (
-                ("domain",),
-                f"{spec.id} is not offered to studies yet: its participant templates and tutorial "
-                "are still to come (sasslab train runs its agents)",
-            )
 
     @classmethod
     def option_problems(cls, options: object, spec: DomainSpec) -> Iterator[Problem]:

@@ -60,12 +60,14 @@ def test_loading_a_study_twice_makes_one_version_and_enrolment_prints_links(data
     path = str(STUDIES_DIR / "exp2-pursuit.toml")
     assert "version 1" in sasslab("study", "load", path).output
     assert "version 1" in sasslab("study", "load", path).output
-    result = sasslab("participants", "add", "exp2-pursuit", "--count", "6", "--json")
+    result = sasslab("participants", "add", "exp2-pursuit", "--count", "12", "--json")
     assert result.exit_code == 0, result.output
     rows = json.loads(result.stdout)
-    assert len(rows) == 6 and len({tuple(row["order"]) for row in rows}) == 6
+    for group in ("pursuit", "mario"):  # two equal groups, each with all six orders
+        orders = [tuple(row["order"]) for row in rows if row["group"] == group]
+        assert len(orders) == 6 and len(set(orders)) == 6
     assert all(row["link"].startswith("http://127.0.0.1:8000/join/") for row in rows)
-    assert count(data, Participant) == 6
+    assert count(data, Participant) == 12
     missing = sasslab("participants", "add", "no-such-study")
     assert missing.exit_code == 1 and "study load" in missing.output
 

@@ -35,8 +35,10 @@ def remaining_seconds(countdown: str) -> int:
 def test_a_participant_in_the_browser(platform: tuple[Cluster, Server], browser: object) -> None:
     group, server = platform
     with group.sessions() as db:
-        cohort = enrol_committed(db, load_bundled(db, "exp2-pursuit"), 6)
-    enrolled = next(e for e in cohort if e.participant.condition_order[0] == "QR")
+        cohort = enrol_committed(db, load_bundled(db, "exp2-pursuit"), 12)
+    enrolled = next(
+        e for e in cohort if e.participant.group_key == "pursuit" and e.participant.condition_order[0] == "QR"
+    )
     page = browser.new_page()  # type: ignore[attr-defined]
     page.set_default_timeout(30_000)
 

@@ -24,7 +24,7 @@ import httpx
 from sqlalchemy import create_engine, text
 
 from app.core.db import PROJECT_ROOT
-from tests.fixtures.submissions import good_pursuit_source
+from tests.fixtures.submissions import good_source
 from tests.fixtures.web import Bot
 
 PROJECT = "sasslabtest"
@@ -184,7 +184,7 @@ def start_run(bot: Bot, source: str, seq: int) -> int:
 
 
 def source_for(row: dict[str, Any]) -> str:
-    return good_pursuit_source(row["order"][0])
+    return good_source(row["group"], row["order"][0])
 
 
 def walk_a_session(stack: Stack, cert: Path, row: dict[str, Any]) -> None:

@@ -51,9 +51,14 @@ def finish_questionnaires(bot: Bot, answers: dict[str, str]) -> None:
 def test_a_participant_walks_three_sessions(group: Cluster, tmp_path: Path) -> None:
     app = make_app(web_settings(str(tmp_path / "web")), group.sessions)
     with group.sessions() as db:
-        # The first six enrolments get the six orders; the good run is a quick QR agent.
-        cohort = enrol_committed(db, load_bundled(db, "exp2-pursuit"), 6)
-        enrolled = next(e for e in cohort if e.participant.condition_order[0] == "QR")
+        # Twelve enrolments: six in each group, with the six orders; the good run is a quick
+        # Pursuit QR agent.
+        cohort = enrol_committed(db, load_bundled(db, "exp2-pursuit"), 12)
+        enrolled = next(
+            e
+            for e in cohort
+            if e.participant.group_key == "pursuit" and e.participant.condition_order[0] == "QR"
+        )
     participant_id = enrolled.participant.id
     order = enrolled.participant.condition_order
     bot = Bot(app)

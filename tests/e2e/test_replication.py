@@ -12,6 +12,7 @@ the rank tests are unchanged by it, so the page must print R's published numbers
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -264,12 +265,13 @@ def experiment_2_plans() -> list[Plan]:
 
 
 def quick_experiment_2() -> str:
-    """Experiment 2 as bundled, but evaluated on its participant test (a repetition of the full
-    procedure takes half a minute to a minute per agent)."""
+    """Experiment 2 as bundled, its Pursuit group only, evaluated on its participant test (a
+    repetition of the full procedure takes half a minute to a minute per agent)."""
     text = (ASSETS / "studies" / "exp2-pursuit.toml").read_text()
     quick = text.replace('evaluation = "evaluate"', 'evaluation = "test"')
-    assert quick != text
-    return quick
+    mario = re.search(r'\[\[groups\]\]\nkey = "mario".*?(?=\n\[)', quick, re.S)
+    assert mario is not None and quick != text
+    return quick.replace(mario.group(0), "")
 
 
 def test_experiment_2_replicates_on_the_platform(group: Cluster, tmp_path: Path) -> None:

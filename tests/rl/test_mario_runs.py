@@ -49,8 +49,8 @@ def test_an_evaluation_scores_greedy_games_between_training_batches():
     assert result.q_updates == agent.q_updates > 0
 
 
-def test_the_participant_test_streams_75_points_that_improve():
-    records = list(stream(RunRequest("mario-v1", "Q", seed=1)))
+def test_the_participant_test_streams_75_points_that_improve_and_a_replay():
+    records = list(stream(RunRequest("mario-v1", "Q", seed=1, replay=True)))
     points = [r for r in records if r["type"] == "batch"]
     assert [p["games"] for p in points] == [100 * (i + 1) for i in range(75)]
     result = records[-1]
@@ -58,6 +58,8 @@ def test_the_participant_test_streams_75_points_that_improve():
     scores = np.array([p["score"] for p in points])
     assert scores[-10:].mean() > scores[:10].mean() + 200, scores
     assert result["average"] == pytest.approx(scores.mean())
+    replay = result["replay"]
+    assert replay["domain"] == "mario-v1" and len(replay["frames"]) == replay["moves"] + 1
 
 
 @pytest.mark.parametrize(
@@ -67,7 +69,6 @@ def test_the_participant_test_streams_75_points_that_improve():
             {"condition": "QA", "source": "def abstract(state):\n    return state\n", "tile_coding": True},
             "no tile",
         ),
-        ({"condition": "Q", "replay": True}, "cannot record a game yet"),
         ({"condition": "Q", "procedure": "evaluate-exp2"}, "procedure must be one of"),
         ({"condition": "Q", "options": {"study_timing": True}}, "option 'study_timing'"),
     ],

@@ -24,9 +24,10 @@ import secrets
 from dataclasses import dataclass, field
 from typing import Any
 
-MAX_LINE_BYTES = 256 * 1024
+MAX_LINE_BYTES = 1024 * 1024
 """Longest record line: a Pursuit test's result (1,000 points, about 57 KB) with a replay of
-its longest kept game (600 frames, about 75 KB) fits with room to spare."""
+its longest kept game (600 frames, about 75 KB), or a Mario test's with a replay of a game
+that ran out of time (3,001 frames, about 600 KB), fits with room to spare."""
 STARTED = "started"
 """The child's first record: its limits are set and the participant's time runs from here."""
 FINAL_TYPES = ("result", "limit", "fault")

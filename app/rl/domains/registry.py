@@ -51,10 +51,9 @@ class DomainSpec:
     trainer: Callable[..., Any] | None = None
     """Makes the agent a procedure trains, from (domain, spec, hooks, rng); None: the engine's Trainer
     over a dense table of ``n_states`` rows."""
-    replays: bool = True
-    """Whether a run can record a greedy game ("Watch a game")."""
-    studies: bool = True
-    """Whether studies may use it (participants need its templates and tutorial)."""
+    replay: Callable[[Any, np.random.Generator], dict[str, Any]] | None = None
+    """Records one greedy game of the domain's own agent (the replay's plain data); None:
+    ``app.rl.replay`` plays the engine Trainer's."""
     tile_coding: bool = True
     """Whether QA may be written as tiles(state)."""
 
@@ -96,6 +95,13 @@ def mario_trainer(domain: DomainSpec, spec: Any, hooks: Any, rng: np.random.Gene
     from app.rl.domains.mario.learn import mario_trainer as make
 
     return make(domain, spec, hooks, rng)
+
+
+def mario_replay(agent: Any, rng: np.random.Generator) -> dict[str, Any]:
+    """A greedy game of Mario's agent (imported here for the same reason as its trainer)."""
+    from app.rl.domains.mario.replay import mario_replay as record
+
+    return record(agent, rng)
 
 
 def mean_score(results: np.ndarray) -> float:
@@ -258,9 +264,8 @@ MARIO = DomainSpec(
         ),
     },
     trainer=mario_trainer,
-    studies=False,
     tile_coding=False,
-    replays=False,
+    replay=mario_replay,
 )
 
 DOMAINS = {spec.id: spec for spec in (SOCCER, PURSUIT, MARIO)}

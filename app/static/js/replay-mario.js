@@ -24,7 +24,7 @@
   const SKY = "#cfe8f7";
   const MODE_COLOURS = { small: "#D55E00", big: "#0072B2", fire: "#CC79A7" };
   const ENEMY_COLOURS = { goomba: "#6b3e1f", flower: "#c0392b" };
-  const ENEMY_SIZES = { goomba: [14, 14], flower: [14, 22] };
+  const ENEMY_SIZES = { goomba: [13, 12], flower: [13, 12] };  // 1.6 x the 8-pixel box, as the SVG draws them
 
   function geometry() {
     return { width: COLUMNS * CELL * SCALE, height: ROWS * CELL * SCALE + HUD };

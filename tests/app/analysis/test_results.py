@@ -31,7 +31,7 @@ def study(db: Session) -> list[Participant]:
 
 def test_the_tables_count_the_designed_agents(db: Session, study: list[Participant]) -> None:
     found = results(db, "exp2-pursuit")
-    assert (found.included, found.left_out) == (3, 1)
+    assert (found.included, found.left_out) == (7, 1), "the Mario group's four count, unsubmitted"
     part = found.groups[0]
     assert part.lower_is_better and part.tables.conditions == ["QA", "QR", "QS", "QRS"]
     rows = {row.condition: row for row in part.tables.rows}
@@ -72,7 +72,7 @@ def test_the_page_shows_the_tables_and_the_figure_data_downloads(
     bot = new_researcher(app, db)
     page = bot.open("/researcher/studies/exp2-pursuit/results")
     assert page.status_code == 200
-    assert 'id="summary-pursuit"' in page.text and "3 participants in the analyses; 1 left out" in page.text
+    assert 'id="summary-pursuit"' in page.text and "7 participants in the analyses; 1 left out" in page.text
     assert "QRS better than both its QR and its QS" in page.text
     data = bot.open("/researcher/studies/exp2-pursuit/results/pursuit/curves.csv")
     assert data.status_code == 200 and data.headers["content-type"].startswith("text/csv")
@@ -110,15 +110,19 @@ def test_the_export_carries_the_pages_numbers(
         agents = list(csv.DictReader(io.StringIO(archive.read("results/agents.csv").decode())))
         tests = list(csv.DictReader(io.StringIO(archive.read("results/tests.csv").decode())))
         curves = list(csv.DictReader(io.StringIO(archive.read("results/curves.csv").decode())))
-    part = results(db, "exp2-pursuit").groups[0]
+    part, mario = results(db, "exp2-pursuit").groups
     expected = [("pursuit", row.condition) for row in part.tables.rows]
+    expected += [("mario", row.condition) for row in mario.tables.rows]
     assert [(a["group"], a["condition"]) for a in agents] == expected
-    for exported, row in zip(agents, part.tables.rows, strict=True):
+    assert all(a["agents"] == "0" for a in agents if a["group"] == "mario" and a["condition"] != "Q")
+    for exported, row in zip(agents, part.tables.rows, strict=False):
         assert float(exported["average"]) == pytest.approx(row.average.mean)
         assert int(exported["beneficial"]) == row.beneficial.count
         assert int(exported["best_training"]) == row.best_training.count
-    (raw_anova,) = [t for t in tests if t["measure"] == "raw" and t["test"] == "one-way ANOVA"]
+    (raw_anova,) = [
+        t for t in tests if t["group"] == "pursuit" and t["measure"] == "raw" and t["test"] == "one-way ANOVA"
+    ]
     assert float(raw_anova["statistic"]) == pytest.approx(43.0) and float(raw_anova["df1"]) == 2
     nobody = [t for t in tests if t["measure"] == "physical"]
     assert nobody and all(t["problem"] and not t["statistic"] for t in nobody)
-    assert len(curves) == 5 * len(GAMES)
+    assert len([c for c in curves if c["group"] == "pursuit"]) == 5 * len(GAMES)

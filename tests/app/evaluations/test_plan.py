@@ -1,4 +1,4 @@
-"""What evaluating Experiment 2 makes, before any worker runs it: one baseline for the group,
+"""What evaluating Experiment 2 makes, before any worker runs it: one baseline per group,
 each participant's agents from their submissions, QRS built from a participant's QR and QS
 (its origin recorded, its file a valid QRS), and the agents without a submission skipped."""
 
@@ -21,18 +21,25 @@ PURSUIT = {"QA": "qa_relative.py", "QR": "qr_toward_prey.py", "QS": "qs_symmetry
 
 
 def test_experiment_2s_plan_shares_its_baseline_builds_qrs_and_skips_what_is_missing(db: Session) -> None:
-    expert, careless = [e.participant for e in enrol_committed(db, load_bundled(db, "exp2-pursuit"), 2)]
+    enrolled = [e.participant for e in enrol_committed(db, load_bundled(db, "exp2-pursuit"), 4)]
+    expert, careless = [p for p in enrolled if p.group_key == "pursuit"]
     submit_sources(db, expert, {c: (REFERENCE / name).read_text() for c, name in PURSUIT.items()})
     submit_sources(db, careless, {"QR": "def shaping(state, action, next_state):\n    return -1.0\n"})
     launch = evaluate_study(db, "exp2-pursuit", "test", repetitions=1)
     db.commit()
-    assert launch.created == 6, "the baseline, the expert's four, the careless one's QR"
-    assert launch.skipped == [
+    assert launch.created == 7, "each group's baseline, the expert's four, the careless one's QR"
+    assert len([s for s in launch.skipped if " mario " in s]) == 2 * 4, "the Mario pair wrote nothing"
+    assert [s for s in launch.skipped if " pursuit " in s] == [
         f"{careless.pseudonym} pursuit QA: no QA submission yet",
         f"{careless.pseudonym} pursuit QS: no QS submission yet",
         f"{careless.pseudonym} pursuit QRS: no QRS submission yet",
     ]
-    evaluations = db.scalars(select(Evaluation).order_by(Evaluation.id)).all()
+    everything = db.scalars(select(Evaluation).order_by(Evaluation.id)).all()
+    assert [(e.agent, e.group_key) for e in everything if e.participant_id is None] == [
+        ("Q", "pursuit"),
+        ("Q", "mario"),
+    ]
+    evaluations = [e for e in everything if e.group_key == "pursuit"]
     assert [(e.agent, e.participant_id) for e in evaluations] == [
         ("Q", None),
         *[(agent, expert.id) for agent in ("QA", "QR", "QS", "QRS")],

@@ -165,11 +165,15 @@ def test_experiment_1_is_soccer_qs_and_qa_with_the_built_in_shaping() -> None:
     assert [key for key, item in items.items() if item.reverse_keyed] == ["complexity"]
 
 
-def test_experiment_2_is_pursuit_with_three_conditions_and_qrs_evaluated() -> None:
+def test_experiment_2_is_pursuit_and_mario_with_three_conditions_and_qrs_evaluated() -> None:
     study = load_study_file(STUDIES_DIR / "exp2-pursuit.toml")
-    assert [group.key for group in study.groups] == ["pursuit"]
-    assert sorted(study.group("pursuit").conditions) == ["QA", "QR", "QS"]
-    assert study.group("pursuit").tile_coding is False
+    assert [(group.key, group.domain) for group in study.groups] == [
+        ("pursuit", "pursuit-v1"),
+        ("mario", "mario-v1"),
+    ]
+    assert all(sorted(group.conditions) == ["QA", "QR", "QS"] for group in study.groups)
+    assert [group.weight for group in study.groups] == [1, 1], "two equal groups"
+    assert study.group("pursuit").tile_coding is False and study.group("mario").tile_coding is False
     assert study.procedures.evaluation_agents == ["Q", "QA", "QR", "QS", "QRS"]
     assert study.sessions.time_limit_minutes == 45
 
@@ -178,7 +182,7 @@ def test_experiment_3_has_no_time_limit_and_evaluates_all_five_agents() -> None:
     study = load_study_file(STUDIES_DIR / "exp3-experts.toml")
     assert study.sessions.time_limit_minutes is None
     assert study.sessions.spacing_days == 0
-    assert [group.domain for group in study.groups] == ["soccer-v1", "pursuit-v1"]
+    assert [group.domain for group in study.groups] == ["soccer-v1", "pursuit-v1", "mario-v1"]
     assert all(sorted(group.conditions) == ["QA", "QR", "QS"] for group in study.groups)
     assert study.group("pursuit").tile_coding is True
     assert study.procedures.evaluation == "evaluate-exp3"
@@ -400,13 +404,6 @@ def test_an_unknown_domain_lists_the_known_ones() -> None:
     assert problems(study_with(groups=[group(domain="socer-v1")])) == [
         "groups[0].domain: unknown domain 'socer-v1'; did you mean 'soccer-v1'?; "
         "known domains: 'mario-v1', 'pursuit-v1', 'soccer-v1'"
-    ]
-
-
-def test_a_domain_not_ready_for_participants_is_refused_with_why() -> None:
-    assert problems(study_with(groups=[group(domain="mario-v1", conditions=["QS"])])) == [
-        "groups[0].domain: mario-v1 is not offered to studies yet: its participant templates and "
-        "tutorial are still to come (sasslab train runs its agents)"
     ]
 
 

@@ -45,6 +45,35 @@ def test_the_longest_result_with_a_replay_fits_a_line_and_the_runs_result_budget
     assert len(line) + batch_lines < limits_for("pursuit-v1", "test").result_kb << 10
 
 
+def test_a_mario_result_with_a_timed_out_games_replay_fits_too() -> None:
+    frame = {
+        "t": 2999,
+        "mario": [1234.5, 191.0],
+        "height": 24,
+        "mode": "fire",
+        "facing": -1,
+        "enemies": [["goomba", 1300.1, 207.0], ["goomba", 1410.7, 207.0], ["flower", 1500.0, 160.2]],
+        "fireballs": [[1250.4, 180.9], [1270.4, 185.2]],
+        "bonus": -1234,
+        "reward": -512,
+        "action": "RIGHT+JUMP+RUN",
+        "changes": [[80, 9, 9]],
+    }
+    replay = {
+        "domain": "mario-v1",
+        "level": {"cells": ["000000000000011"] * 256},
+        "frames": [frame] * 3001,
+        "outcome": "time ran out after 3,000 ticks (a death), with -1,234 bonus points",
+        "truncated": False,
+        "moves": 3000,
+    }
+    scores = [1234.56 + i / 100 for i in range(75)]
+    record = {"type": "result", "curves": [scores], "average": 1.0, "asymptotic": 1.0, "error": None}
+    line = encode({**record, "replay": replay}, KEY)
+    assert len(line) < MAX_LINE_BYTES
+    assert len(line) + 75 * 160 < limits_for("mario-v1", "test").result_kb << 10
+
+
 def test_a_replay_is_one_more_key_the_stream_check_lets_through() -> None:
     check = StreamCheck(repetitions=1, points=1, batch_games=50)
     check.accept({"type": "started"})
