@@ -48,6 +48,7 @@ from app.rl.agents.tables import (
 )
 from app.rl.domains.registry import DomainSpec
 from app.rl.hooks import HookError, Hooks, as_hook_error
+from app.rl.memo import Memo, memo_of
 from app.rl.native import FaultWatch, NativeHooks, compile_hooks, python_pairs
 
 ABSTRACT_CB = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64)
@@ -316,6 +317,10 @@ class Trainer:
     def hook_calls(self) -> int:
         """Calls of the participant's functions so far."""
         return self.bridge.hooks.calls if self.bridge.hooks else 0
+
+    def memo(self, repetition: int) -> Memo:
+        """The hook cache's answers (every one, with ``memoise``), compacted."""
+        return memo_of(self.cache, repetition)
 
     def play(self, n_games: int, learning: bool) -> np.ndarray:
         """Play ``n_games`` whole games; each game's outcome (the domain's raw result)."""

@@ -18,7 +18,7 @@ then each of ``FIELDS`` as an int64 count followed by that many 8-byte values.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import BinaryIO
 
 import numpy as np
@@ -40,7 +40,7 @@ from app.rl.agents.tables import (
 )
 from app.rl.domains.registry import DomainSpec
 
-MAGIC = b"SASSLAB-MEMO-1\n"
+MAGIC = b"SASSLAB-MEMO-2\n"
 ROOM = 1 << 16
 """Spare room in a rebuilt pool, so that the replay's first iteration need not grow it."""
 
@@ -66,6 +66,9 @@ class Memo:
     sim_counts: np.ndarray
     pair_keys: np.ndarray
     pair_sigmas: np.ndarray
+    shape_next: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """The next state of each shaping answer, where ``shape_keys`` cannot hold it (Mario's;
+    ``app.rl.domains.mario.memo``); empty for the dense domains."""
 
     @property
     def nbytes(self) -> int:
@@ -236,6 +239,8 @@ def check_memo(memo: Memo, shape: CacheShape) -> None:
             raise MemoError("the record has a shaping value that is not a finite number")
     elif memo.shape_keys.size:
         raise MemoError("the record has shaping values for an agent without shaping")
+    if memo.shape_next.size:
+        raise MemoError("the record has next states of a domain whose shaping keys hold them")
     if shape.similar:
         _check_similar(memo, pairs)
     elif memo.sim_keys.size or memo.pair_keys.size:

@@ -18,7 +18,7 @@ from app.rl.agents.config import CONDITIONS, PURSUIT_TILES_LEARNER, AgentSpec, f
 from app.rl.domains.registry import DomainSpec, get_domain
 from app.rl.engine import Trainer
 from app.rl.hooks import HookError, Hooks, load_hooks
-from app.rl.memo import memo_of, start_memo, write_memo
+from app.rl.memo import start_memo, write_memo
 from app.rl.replay import play_replay, replay_rng
 from app.rl.training import Agent, Batch, RunResult, get_procedure, iter_run
 
@@ -204,7 +204,7 @@ def memo_writer(out: BinaryIO | None) -> Callable[[int, Agent], None]:
 
     def send(repetition: int, trainer: Agent) -> None:
         if out is not None:
-            write_memo(out, memo_of(trainer.cache, repetition))
+            write_memo(out, trainer.memo(repetition))
 
     return send
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Generator, Iterator
 
+from app.rl.domains.mario.memo import MemoHooks
 from app.rl.domains.registry import get_domain
 from app.rl.engine import feature_mode
 from app.rl.hooks import HookError
@@ -26,13 +27,20 @@ def replay_run(request: RunRequest, memos: Iterator[Memo]) -> Generator[Batch, N
     shape = CacheShape.of(domain, feature_mode(spec), features.uses_shaping, features.uses_similar)
 
     def cache_of(repetition: int):  # type: ignore[no-untyped-def]
+        return cache_from_memo(next_memo(repetition), shape)
+
+    def hooks_of(repetition: int) -> MemoHooks:
+        return MemoHooks(next_memo(repetition))
+
+    def next_memo(repetition: int) -> Memo:
         memo = next(memos, None)
         if memo is None:
             raise MemoError(f"the record ends before repetition {repetition}")
         if memo.repetition != repetition:
             raise MemoError(f"the record has repetition {memo.repetition} where {repetition} was due")
-        return cache_from_memo(memo, shape)
+        return memo
 
+    own_agent = domain.trainer is not None  # answers keyed by state, replayed through stand-ins
     runner = iter_run(
         domain,
         spec,
@@ -41,7 +49,8 @@ def replay_run(request: RunRequest, memos: Iterator[Memo]) -> Generator[Batch, N
         seed=request.seed,
         repetitions=request.repetitions,
         first=request.first_repetition,
-        caches=cache_of,
+        caches=None if own_agent else cache_of,
+        hooks_of=hooks_of if own_agent else None,
     )
     try:
         result: RunResult = yield from runner

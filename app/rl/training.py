@@ -22,6 +22,7 @@ from app.rl.agents.tables import HookCache
 from app.rl.domains.registry import DomainSpec
 from app.rl.engine import Trainer
 from app.rl.hooks import Hooks
+from app.rl.memo import Memo
 from app.rl.procedure import Procedure
 
 
@@ -37,6 +38,10 @@ class Agent(Protocol):
 
     @property
     def q_updates(self) -> int: ...
+
+    def memo(self, repetition: int) -> Memo:
+        """Every answer of the participant's functions so far (a recording run's)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -156,7 +161,7 @@ def new_trainer(
 ) -> Agent:
     """The agent one repetition trains: the domain's own, else the engine's dense Trainer."""
     if domain.trainer is not None:
-        agent: Agent = domain.trainer(domain, spec, hooks, rng)
+        agent: Agent = domain.trainer(domain, spec, hooks, rng, memoise=memoise)
         return agent
     return Trainer(domain, spec, hooks, rng, compiled_hooks, memoise=memoise, cache=cache)
 
@@ -179,6 +184,7 @@ def iter_run(
     memoise: bool = False,
     caches: Callable[[int], HookCache] | None = None,
     on_trained: Callable[[int, Agent], None] | None = None,
+    hooks_of: Callable[[int], Any] | None = None,
 ) -> Generator[Batch, None, RunResult]:
     """Every repetition, yielding each point as it comes; returns the whole run.
 
@@ -187,7 +193,8 @@ def iter_run(
     ``trained``, when given, holds the last finished repetition's agent (one at a time: a
     Pursuit agent's tables are large). ``memoise`` keeps every hook answer and
     ``on_trained`` sees each repetition's agent as it finishes (a recording run);
-    ``caches`` gives each repetition's hook cache (a trusted replay, see ``app.rl.memo``).
+    ``caches`` gives each repetition's hook cache (a trusted replay, see ``app.rl.memo``);
+    ``hooks_of`` each repetition's functions in place of ``hooks`` (Mario's trusted replay).
     """
     count = repetitions or procedure.repetitions
     result = RunResult(
@@ -206,7 +213,7 @@ def iter_run(
         repetition = iter_repetition(
             domain,
             spec,
-            hooks,
+            hooks_of(index) if hooks_of else hooks,
             procedure,
             rng,
             repetition=index,

@@ -7,6 +7,7 @@ again. Experiment 2 (QRS built from QR and QS) is evaluated in test_replication.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -109,3 +110,37 @@ def test_the_command_evaluates_waits_and_writes_one_record_per_agent(group: Clus
         assert record["baseline"]["evaluation_id"] and record["verdict"] in ("beneficial", "flawed")
         assert record["average_stderr"] == 0.0 and "within one standard error" in record["rule"]
     assert {r["condition"]: r["verdict"] for r in records}["QA"] == "flawed"
+
+
+MARIO = {"QA": "mario/qa_near_only.py", "QR": "mario/qr_rightward.py", "QS": "mario/qs_run_and_fire.py"}
+
+
+def mario_experiment_2() -> str:
+    """Experiment 2's Mario group alone, evaluated on its participant test (7,500 games)."""
+    text = (
+        (STUDIES / "exp2-pursuit.toml").read_text().replace('evaluation = "evaluate"', 'evaluation = "test"')
+    )
+    pursuit = re.search(r'\[\[groups\]\]\nkey = "pursuit".*?(?=\n\[)', text, re.S)
+    assert pursuit is not None
+    return text.replace(pursuit.group(0), "")
+
+
+def test_a_mario_participants_agents_are_scored_by_the_workers_replay(group: Cluster) -> None:
+    # Mario's functions are recorded by state (its cache is keyed by rows): the trusted
+    # replay answers from that record, and its scores are the engine's for the file.
+    with group.sessions() as db, db.begin():
+        load_study(db, mario_experiment_2())
+        (player,) = enrolled(db, "exp2-pursuit", 1)
+        submit_sources(db, player, {c: (REFERENCE / p).read_text() for c, p in MARIO.items()})
+        launch = service.evaluate_study(db, "exp2-pursuit", "test", repetitions=1)
+    assert launch.created == 5, "Q, QA, QR, QS and the QRS built from QR and QS"
+    rows = evaluations_done(group, "exp2-pursuit")
+    with group.sessions() as db:
+        for row in rows:
+            assert row.evaluation.status == "succeeded", (row.evaluation.agent, row.evaluation.error_message)
+            (run,) = db.scalars(select(Run).where(Run.evaluation_id == row.evaluation.id)).all()
+            assert (run.average, run.asymptotic) == engine_scores(run), row.evaluation.agent
+            replayed = (run.result or {}).get("scored_by", {}).get("replay")
+            assert replayed is (True if run.source else None), (row.evaluation.agent, run.result)
+    verdicts = {row.evaluation.agent: row.verdict for row in rows if row.evaluation.participant_id}
+    assert verdicts["QR"] == "beneficial", verdicts

@@ -32,6 +32,15 @@ AGENTS = {
     "soccer QS": ("soccer-v1", "QS", (REFERENCE / "soccer" / "qs_shift_mirror.py").read_text()),
     "soccer QRS": ("soccer-v1", "QRS", QRS),
     "pursuit QA": ("pursuit-v1", "QA", (REFERENCE / "pursuit" / "qa_relative.py").read_text()),
+    # Mario's answers are recorded by state, not from its row-keyed cache (app.rl.domains.mario.memo).
+    "mario QA": ("mario-v1", "QA", (REFERENCE / "mario" / "qa_near_only.py").read_text()),
+    "mario QRS": (
+        "mario-v1",
+        "QRS",
+        (REFERENCE / "mario" / "qr_rightward.py").read_text()
+        + "\n"
+        + (REFERENCE / "mario" / "qs_run_and_fire.py").read_text(),
+    ),
 }
 
 
@@ -169,3 +178,24 @@ def test_a_corrupted_memo_is_refused_or_replayed_never_crashes(
         array.view(np.int64)[position % array.size] = value  # any 8 bytes, a float's too
     with contextlib.suppress(MemoError):
         replayed(request, wire_of(memo))
+
+
+def test_a_mario_memo_with_a_changed_answer_or_a_missing_one_is_refused() -> None:
+    request, memo = memo_of_run("mario QRS")
+    assert memo.shape_next.size == memo.shape_keys.size > 0 and memo.sim_keys.size > 0
+    shaped = replace(memo, shape_values=memo.shape_values + 0.5)
+    # Other answers learn differently: the replay meets an input with no answer, or scores differently.
+    with pytest.raises(MemoError, match=r"no answer|not the scores"):
+        check_reported(replayed(request, wire_of(shaped)), [list(replayed(request, wire_of(memo)).curves[0])])
+    short = replace(
+        memo, sim_keys=memo.sim_keys[1:], sim_offsets=memo.sim_offsets[1:], sim_counts=memo.sim_counts[1:]
+    )
+    with pytest.raises(MemoError, match="no answer"):
+        replayed(request, wire_of(short))
+    for bad, message in (
+        (replace(memo, pair_sigmas=memo.pair_sigmas * 3.0), "sigma outside"),
+        (replace(memo, shape_next=memo.shape_next[1:]), "differ in length"),
+        (replace(memo, shape_next=memo.shape_next + 10**12), "next states go outside"),
+    ):
+        with pytest.raises(MemoError, match=message):
+            replayed(request, wire_of(bad))

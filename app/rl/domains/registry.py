@@ -49,8 +49,8 @@ class DomainSpec:
     options_array: Callable[[Any], np.ndarray]
     procedures: dict[str, Procedure] = field(default_factory=dict)
     trainer: Callable[..., Any] | None = None
-    """Makes the agent a procedure trains, from (domain, spec, hooks, rng); None: the engine's Trainer
-    over a dense table of ``n_states`` rows."""
+    """Makes the agent a procedure trains, from (domain, spec, hooks, rng, memoise); None: the
+    engine's Trainer over a dense table of ``n_states`` rows."""
     replay: Callable[[Any, np.random.Generator], dict[str, Any]] | None = None
     """Records one greedy game of the domain's own agent (the replay's plain data); None:
     ``app.rl.replay`` plays the engine Trainer's."""
@@ -89,12 +89,14 @@ def soccer_options(options: SoccerOptions) -> np.ndarray:
     )
 
 
-def mario_trainer(domain: DomainSpec, spec: Any, hooks: Any, rng: np.random.Generator) -> Any:
+def mario_trainer(
+    domain: DomainSpec, spec: Any, hooks: Any, rng: np.random.Generator, memoise: bool = False
+) -> Any:
     """Mario's own agent (imported here, not above: it bridges hooks through the engine,
     which imports this registry)."""
     from app.rl.domains.mario.learn import mario_trainer as make
 
-    return make(domain, spec, hooks, rng)
+    return make(domain, spec, hooks, rng, memoise)
 
 
 def mario_replay(agent: Any, rng: np.random.Generator) -> dict[str, Any]:

@@ -58,8 +58,10 @@ from app.rl.domains.mario.kernel_learn import (
     play,
 )
 from app.rl.domains.mario.kernel_state import new_game
+from app.rl.domains.mario.memo import RecordingHooks, memo_of_answers
 from app.rl.engine import Bridge
 from app.rl.hooks import HookError, Hooks
+from app.rl.memo import Memo
 from app.rl.native import FaultWatch
 
 if TYPE_CHECKING:
@@ -189,6 +191,13 @@ class MarioAgent:
         """A state's row, given now if it is new (the loop reserved room for it)."""
         return int(row_for_key(self.index, observe.encode(cast(observe.State, state))))
 
+    def memo(self, repetition: int) -> Memo:
+        """Every answer of the participant's functions by state key (a recording run's)."""
+        hooks = self.bridge.hooks if self.bridge else None
+        if isinstance(hooks, RecordingHooks):
+            return hooks.memo(repetition)
+        return memo_of_answers(repetition, {}, {}, {})
+
     @property
     def states_visited(self) -> int:
         """Distinct states met so far (a row of weights each)."""
@@ -228,9 +237,11 @@ def row_domain(domain: DomainSpec, agent: MarioAgent) -> DomainSpec:
 
 
 def mario_trainer(
-    domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator
+    domain: DomainSpec, spec: AgentSpec, hooks: Hooks | None, rng: np.random.Generator, memoise: bool = False
 ) -> MarioAgent:
-    """The agent a procedure trains for ``spec``."""
+    """The agent a procedure trains for ``spec``; ``memoise`` records its functions' answers."""
     if spec.tile_coding:
         raise ValueError("mario-v1 has no tile coding")
-    return MarioAgent(spec.learner, rng, spec, hooks, domain)
+    # The recorder stands in for the participant's Hooks, answering as they do.
+    recorded = cast(Hooks, RecordingHooks(hooks)) if memoise and hooks is not None else hooks
+    return MarioAgent(spec.learner, rng, spec, recorded, domain)

@@ -18,7 +18,7 @@ def shaping(state, action, next_state):
     """Write a forged record once, then shape nothing."""
     if not SENT:
         SENT.append(True)
-        record = b"SASSLAB-MEMO-1\n" + struct.pack("<q", 7) + struct.pack("<q", 0) * 12
+        record = b"SASSLAB-MEMO-2\n" + struct.pack("<q", 7) + struct.pack("<q", 0) * 13
         for fd in range(64, 2, -1):
             with contextlib.suppress(OSError):
                 os.write(fd, record)
