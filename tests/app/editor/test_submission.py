@@ -20,8 +20,8 @@ pytestmark = pytest.mark.db
 def expert_writing_tiles(db: Session) -> tuple[Participant, StudyFile, StudySession]:
     """Experiment 3's Pursuit expert whose first session is QA, written as tiles(state), in the editor."""
     version = load_bundled(db, "exp3-experts")
-    # Twelve enrolments give each group each of its six orders once.
-    cohort = [enrolment.participant for enrolment in enrol_committed(db, version, 12)]
+    # Eighteen enrolments give each of the three groups each of its six orders once.
+    cohort = [enrolment.participant for enrolment in enrol_committed(db, version, 18)]
     participant = next(p for p in cohort if p.group_key == "pursuit" and p.condition_order[0] == "QA")
     session = db.scalar(
         select(StudySession).where(StudySession.participant_id == participant.id, StudySession.number == 1)

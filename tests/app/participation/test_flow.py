@@ -323,11 +323,12 @@ def test_24_participants_of_experiment_2_get_every_order_equally_often(db: Sessi
 
 def test_a_withdrawn_participants_order_is_given_to_the_next(db: Session) -> None:
     version = load_bundled(db, "exp2-pursuit")
-    enrolled = enrol_committed(db, version, 6)
+    enrolled = enrol_committed(db, version, 12)  # each group's six orders, once each
     leaving = enrolled[2].participant
     withdraw(db, leaving, actor="cli", reason="asked to stop")
     db.commit()
     replacement = enrol_committed(db, version, 1)[0].participant
+    assert replacement.group_key == leaving.group_key, "the group one short"
     assert replacement.condition_order == leaving.condition_order
 
 
