@@ -348,7 +348,7 @@ def test_a_researcher_reads_the_results_and_exports_the_study(
     page.goto(f"{server.url}/researcher/studies/exp2-pursuit")
     page.click("text=Results")
     page.wait_for_url("**/results")
-    assert "7 participants in the analyses; 1 left out" in page.text_content("#who"), "the Mario four count too"
+    assert "7 participants in the analyses; 1 left out" in page.text_content("#who"), "with the Mario four"
     page.wait_for_selector("#plot-pursuit .main-svg")
     # Five curves (QA, QR, QS, QRS, the baseline), each a band and a line.
     assert page.locator("#plot-pursuit .scatterlayer .trace").count() == 10
