@@ -12,6 +12,7 @@ import pytest
 
 from tests.browser.conftest import Server
 from tests.browser.test_participant_browser import RUN_POINTS
+from tests.browser.test_researcher_browser import take_screenshot
 from tests.fixtures.cluster import Cluster
 from tests.fixtures.submissions import good_source
 from tests.fixtures.web import enrol_committed, load_bundled
@@ -39,6 +40,8 @@ def test_a_mario_session_in_the_browser(platform: tuple[Cluster, Server], browse
     assert "Mario" in (page.text_content("main h1") or "")
     assert page.locator(".tutorial-picture svg").count() == 4, "the level, the rings, the obstacles, the keys"
     assert page.locator(".tutorial-picture svg g.piece.mario").count() == 4
+    page.locator(".tutorial-picture").nth(1).scroll_into_view_if_needed()
+    take_screenshot(page, "mario-tutorial.png")
     page.click("#start-session")
     page.wait_for_url("**/s/editor")
 
@@ -63,6 +66,7 @@ def test_a_mario_session_in_the_browser(platform: tuple[Cluster, Server], browse
         ".filter(t => !String(t.name).startsWith('run #')).map(t => t.x.length)"
     )
     assert POINTS in baseline, "the baseline's curve is drawn beside it"
+    take_screenshot(page, "mario-editor.png")
 
     page.wait_for_function("() => !document.getElementById('watch-button').disabled")
     page.click("#watch-button")
@@ -72,4 +76,9 @@ def test_a_mario_session_in_the_browser(platform: tuple[Cluster, Server], browse
     page.locator("#replay-dialog button", has_text="Forward").first.click()
     assert (page.text_content("#replay-dialog .replay-counter") or "").startswith("Tick 1 of ")
     assert "Action:" in (page.text_content("#replay-dialog .replay-move") or "")
+    later = "s => { s.value = String(Math.min(300, s.max)); s.dispatchEvent(new Event('input')); }"
+    page.eval_on_selector("#replay-dialog .replay-slider", later)
+    counter = page.text_content("#replay-dialog .replay-counter") or ""
+    assert counter.startswith("Tick ") and not counter.startswith("Tick 1 of"), counter
+    take_screenshot(page, "mario-replay.png")
     page.click("#replay-close")

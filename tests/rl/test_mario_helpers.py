@@ -29,11 +29,10 @@ def test_the_field_indices_follow_the_state_s_order() -> None:
     assert [field.lower() for field in fields] == list(NAMES)
 
 
-@pytest.mark.parametrize("row", [-1, 0, 1])
-@pytest.mark.parametrize("column", [-1, 0, 1])
+@pytest.mark.parametrize(
+    ("row", "column"), [(r, c) for r in (-1, 0, 1) for c in (-1, 0, 1) if (r, c) != (0, 0)]
+)  # the centre cell sets no bit
 def test_each_ring_bit_is_named_by_its_direction(row: int, column: int) -> None:
-    if row == column == 0:
-        return  # the centre cell sets no bit
     vertical = {-1: "up", 0: "", 1: "down"}[row]
     horizontal = {-1: "left", 0: "", 1: "right"}[column]
     expected = "-".join(part for part in (vertical, horizontal) if part)

@@ -354,6 +354,27 @@ def decay_traces(learner, factor, cutoff):  # type: ignore[no-untyped-def]
 
 
 @hot
+def td_error(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs):  # type: ignore[no-untyped-def]
+    """(ok, delta): reward + gamma max Q(s2) - Q(s, a), not bootstrapped when terminal; not ok
+    if a hook failed."""
+    q_sa = weight(learner, cache, cfg, s, a, rows, cbs)
+    target = reward
+    if not terminal:
+        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, vals, rows, cbs)
+    if math.isnan(target + q_sa):
+        return False, 0.0
+    return True, target - q_sa
+
+
+@hot
+def credit(learner, cache, cfg, s, a, sigma, alpha, delta, traced, rows, cbs):  # type: ignore[no-untyped-def]
+    """The pair (s, a)'s share of an update: its trace raised to sigma, or alpha * sigma * delta."""
+    if traced:
+        return mark_traces(learner, cache, cfg, s, a, sigma, rows, cbs)
+    return add_to(learner, cache, cfg, s, a, alpha * sigma * delta, rows, cbs)
+
+
+@hot
 def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs):  # type: ignore[no-untyped-def]
     """One Q-learning (or QS, or Watkins) update for the experience (s, a, reward, s2).
 
@@ -361,19 +382,13 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
     traces raises their traces to sigma. Returns OK or FAILED.
     """
     n_actions = cfg[C_ACTIONS]
-    q_sa = weight(learner, cache, cfg, s, a, rows, cbs)
-    target = reward
-    if not terminal:
-        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, vals, rows, cbs)
-    if math.isnan(target + q_sa):
+    ok, delta = td_error(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
+    if not ok:
         return FAILED
-    delta = target - q_sa
     alpha = par[P_ALPHA]
     traced = par[P_LAMBDA] > 0.0
-    if traced:
-        if mark_traces(learner, cache, cfg, s, a, 1.0, rows, cbs) != OK:
-            return FAILED
-    elif add_to(learner, cache, cfg, s, a, alpha * delta, rows, cbs) != OK:
+    # The pair taken is credited in full: sigma 1 (alpha * 1.0 * delta is alpha * delta exactly).
+    if credit(learner, cache, cfg, s, a, 1.0, alpha, delta, traced, rows, cbs) != OK:
         return FAILED
     if cfg[C_SIMILAR]:
         keys, sigmas, off, n = similar_pairs(cache, cfg, s, a, cbs)
@@ -382,14 +397,8 @@ def td_update(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, 
         if cfg[C_MODE] == RAW:
             return spread_raw(learner, keys, sigmas, off, n, alpha, delta, traced)
         for j in range(off, off + n):
-            s3 = keys[j] // n_actions
-            a3 = keys[j] % n_actions
-            sigma = sigmas[j]
-            if traced:
-                status = mark_traces(learner, cache, cfg, s3, a3, sigma, rows, cbs)
-            else:
-                status = add_to(learner, cache, cfg, s3, a3, alpha * sigma * delta, rows, cbs)
-            if status != OK:
+            s3, a3 = keys[j] // n_actions, keys[j] % n_actions
+            if credit(learner, cache, cfg, s3, a3, sigmas[j], alpha, delta, traced, rows, cbs) != OK:
                 return FAILED
     if traced:
         apply_traces(learner, alpha * delta)

@@ -10,22 +10,17 @@ A game's last update has no next action: its pairs keep the action taken.
 
 from __future__ import annotations
 
-import math
-
 from app.rl.agents.jit import hot
 from app.rl.agents.kernels import (
     C_ACTIONS,
     FAILED,
     OK,
     P_ALPHA,
-    P_GAMMA,
     P_LAMBDA,
-    add_to,
     apply_traces,
-    best_value,
-    mark_traces,
+    credit,
     similar_pairs,
-    weight,
+    td_error,
 )
 
 
@@ -33,30 +28,23 @@ from app.rl.agents.kernels import (
 def update_with_next_action(learner, cache, cfg, par, s, a, reward, s2, terminal, a_next, vals, rows, cbs):  # type: ignore[no-untyped-def]
     """td_update of QS, each similar pair's state taken with ``a_next``. OK or FAILED."""
     n_actions = cfg[C_ACTIONS]
-    q_sa = weight(learner, cache, cfg, s, a, rows, cbs)
-    target = reward
-    if not terminal:
-        target += par[P_GAMMA] * best_value(learner, cache, cfg, s2, vals, rows, cbs)
-    if math.isnan(target + q_sa):
+    ok, delta = td_error(learner, cache, cfg, par, s, a, reward, s2, terminal, vals, rows, cbs)
+    if not ok:
         return FAILED
-    delta = target - q_sa
     alpha = par[P_ALPHA]
     traced = par[P_LAMBDA] > 0.0
-    if traced:
-        if mark_traces(learner, cache, cfg, s, a, 1.0, rows, cbs) != OK:
-            return FAILED
-    elif add_to(learner, cache, cfg, s, a, alpha * delta, rows, cbs) != OK:
+    if credit(learner, cache, cfg, s, a, 1.0, alpha, delta, traced, rows, cbs) != OK:
         return FAILED
     keys, sigmas, off, n = similar_pairs(cache, cfg, s, a, cbs)
     if n < 0:
         return FAILED
     for j in range(off, off + n):
-        s3 = keys[j] // n_actions
-        if traced:
-            status = mark_traces(learner, cache, cfg, s3, a_next, sigmas[j], rows, cbs)
-        else:
-            status = add_to(learner, cache, cfg, s3, a_next, alpha * sigmas[j] * delta, rows, cbs)
-        if status != OK:
+        if (
+            credit(
+                learner, cache, cfg, keys[j] // n_actions, a_next, sigmas[j], alpha, delta, traced, rows, cbs
+            )
+            != OK
+        ):
             return FAILED
     if traced:
         apply_traces(learner, alpha * delta)

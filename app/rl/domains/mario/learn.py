@@ -86,7 +86,6 @@ class MarioAgent:
         self.rng = rng if rng is not None else np.random.default_rng()
         features = (spec or AgentSpec("Q", config)).features
         mode = ABSTRACT if features.abstracts else RAW
-        self.abstracts = features.abstracts
         self.index: StateIndex = new_state_index(2 * FIRST_ROWS)
         self.learner = new_learner(FIRST_ROWS, N_ACTIONS, config)
         # QA's cache maps each visited row to its abstract row: as many entries as weight rows.
@@ -197,6 +196,11 @@ class MarioAgent:
         if isinstance(hooks, RecordingHooks):
             return hooks.memo(repetition)
         return memo_of_answers(repetition, {}, {}, {})
+
+    @property
+    def abstracts(self) -> bool:
+        """Whether the weights are kept per abstract state (QA)."""
+        return bool(self.cfg[C_MODE] == ABSTRACT)
 
     @property
     def states_visited(self) -> int:

@@ -65,7 +65,8 @@ class MarioPolicy:
     def act(self, state: State, rng: np.random.Generator) -> int:
         """The greedy action, ties broken at random as the compiled loop breaks them."""
         vals = self.values(state)
-        best = [a for a in range(vals.size) if vals[a] == vals.max()]
+        top = vals.max()
+        best = [a for a in range(vals.size) if vals[a] == top]
         return best[int(rng.random() * len(best))] if len(best) > 1 else best[0]
 
 
